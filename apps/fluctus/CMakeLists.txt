@@ -1,0 +1,1 @@
+add_executable(fluctus_app main.cpp)

@@ -1,0 +1,64 @@
+# The fluctus library: one target, fluctus::fluctus, with sources listed by name.
+find_package(Git QUIET)
+set(FLUCTUS_GIT_COMMIT "unknown")
+if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
+  execute_process(COMMAND "${GIT_EXECUTABLE}" rev-parse --short=12 HEAD
+                  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}" OUTPUT_VARIABLE FLUCTUS_GIT_COMMIT
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(NOT FLUCTUS_GIT_COMMIT)
+    set(FLUCTUS_GIT_COMMIT "unknown")
+  endif()
+endif()
+if(FLUCTUS_ENABLE_MPI)
+  set(FLUCTUS_HAVE_MPI 1)
+else()
+  set(FLUCTUS_HAVE_MPI 0)
+endif()
+configure_file("${PROJECT_SOURCE_DIR}/include/fluctus/core/version.hpp.in"
+               "${PROJECT_BINARY_DIR}/include/fluctus/core/version.hpp" @ONLY)
+
+add_library(fluctus
+  core/comm.cpp
+  core/config.cpp
+  core/decomposition.cpp
+  core/field.cpp
+  core/grid.cpp
+  core/log.cpp
+  core/rng.cpp
+  core/timers.cpp
+  core/units.cpp
+  io/h5_file.cpp
+  io/xdmf.cpp
+  io/time_series.cpp
+  io/checkpoint.cpp
+  sim/registry.cpp
+  sim/simulation.cpp
+  sim/noise_probe.cpp
+)
+add_library(fluctus::fluctus ALIAS fluctus)
+set_target_properties(fluctus PROPERTIES EXPORT_NAME fluctus POSITION_INDEPENDENT_CODE ON)
+target_compile_features(fluctus PUBLIC cxx_std_20)
+target_include_directories(fluctus PUBLIC
+  "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>"
+  "$<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>"
+  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
+target_link_libraries(fluctus
+  PUBLIC hdf5::hdf5 tomlplusplus::tomlplusplus
+  PRIVATE Random123::Random123 fluctus_warnings fluctus_sanitizers)
+if(FLUCTUS_ENABLE_MPI)
+  target_link_libraries(fluctus PUBLIC MPI::MPI_C)
+  # The C API only: keep mpi.h from pulling in the deprecated C++ bindings.
+  target_compile_definitions(fluctus PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
+# The random-number kernels are the continuum's hot loop: let them be built
+# with the widest vector ISA the machine has (integer-exact, so results never
+# depend on which clone runs).
+set_source_files_properties(core/rng.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+
+install(TARGETS fluctus EXPORT fluctusTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/include/fluctus" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.hpp")
+install(FILES "${PROJECT_BINARY_DIR}/include/fluctus/core/version.hpp"
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fluctus/core)

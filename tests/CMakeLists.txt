@@ -1,0 +1,39 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(FLUCTUS_MPIEXEC "${MPIEXEC_EXECUTABLE}")
+set(FLUCTUS_MPI_FLAGS --oversubscribe --allow-run-as-root ${MPIEXEC_PREFLAGS})
+
+# fluctus_add_test(NAME SOURCES files... LABELS labels... [RANKS n...] [TIMEOUT s])
+# One executable per NAME, linked to the library and the MPI-aware gtest main.
+# With RANKS, one CTest test per rank count, `NAME_np<N>`, run under mpiexec.
+add_library(fluctus_test_main STATIC support/gtest_mpi_main.cpp)
+target_link_libraries(fluctus_test_main PUBLIC fluctus::fluctus GTest::gtest fluctus_warnings fluctus_sanitizers)
+target_include_directories(fluctus_test_main PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(fluctus_test_main PUBLIC
+  FLUCTUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FLUCTUS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+function(fluctus_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LABELS;RANKS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE fluctus_test_main)
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  if(T_RANKS AND FLUCTUS_ENABLE_MPI)
+    foreach(np IN LISTS T_RANKS)
+      add_test(NAME ${name}_np${np}
+               COMMAND ${FLUCTUS_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${FLUCTUS_MPI_FLAGS}
+                       $<TARGET_FILE:${name}>)
+      set_tests_properties(${name}_np${np} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                           PROCESSORS ${np})
+    endforeach()
+  else()
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  endif()
+endfunction()
+
+add_subdirectory(unit)
+add_subdirectory(mpi)
+add_subdirectory(package)

@@ -1,0 +1,1 @@
+# package consumer test: added later
