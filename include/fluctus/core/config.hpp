@@ -33,15 +33,15 @@ using Value = std::variant<bool, std::int64_t, double, std::string, std::array<s
 /// \brief Declaration of one allowed key: its dotted path, type, default (none =
 /// required), allowed range or choices, units and meaning (for the reference docs).
 struct KeySpec {
-  std::string path;  ///< dotted, e.g. "grid.cells"
+  std::string path{};  ///< dotted, e.g. "grid.cells"
   ValueType type = ValueType::kDouble;
-  std::optional<Value> default_value;  ///< absent: the key is required
-  std::optional<double> min;           ///< numbers and number arrays, element-wise
-  std::optional<double> max;
+  std::optional<Value> default_value{};  ///< absent: the key is required
+  std::optional<double> min{};         ///< numbers and number arrays, element-wise
+  std::optional<double> max{};
   bool min_exclusive = false;          ///< value must be > min rather than >= min
-  std::vector<std::string> choices;    ///< strings: the allowed values (empty = any)
-  std::string units;                   ///< e.g. "length", "time", "1" for dimensionless
-  std::string doc;                     ///< one-sentence meaning
+  std::vector<std::string> choices{};  ///< strings: the allowed values (empty = any)
+  std::string units{};                 ///< e.g. "length", "time", "1" for dimensionless
+  std::string doc{};                   ///< one-sentence meaning
 
   [[nodiscard]] bool required() const { return !default_value.has_value(); }
   /// \brief "an array of 3 integers >= 1", "one of 'a', 'b'", ...: what a valid value looks like.

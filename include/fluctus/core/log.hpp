@@ -1,0 +1,75 @@
+/// \file log.hpp
+/// \brief Rank-0 logging and the periodic one-line progress report.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "fluctus/core/comm.hpp"
+
+namespace fluctus::core {
+
+/// \brief How much the log says.
+enum class LogLevel { kQuiet, kInfo, kDebug };
+
+/// \brief Parses "quiet", "info", "debug"; throws Error otherwise.
+[[nodiscard]] LogLevel parse_log_level(std::string_view name);
+
+/// \brief Messages from rank 0 only: info and debug to `out`, warnings to `err`
+/// (warnings are printed whatever the level, prefixed "warning: ").
+class Log {
+ public:
+  explicit Log(Comm comm, LogLevel level = LogLevel::kInfo);
+  Log(Comm comm, LogLevel level, std::ostream& out, std::ostream& err);
+
+  void info(std::string_view message) const;
+  void debug(std::string_view message) const;
+  void warn(std::string_view message) const;
+  [[nodiscard]] LogLevel level() const { return level_; }
+  [[nodiscard]] Comm comm() const { return comm_; }
+
+ private:
+  Comm comm_;
+  LogLevel level_;
+  std::ostream* out_;
+  std::ostream* err_;
+};
+
+/// \brief Every `every` steps, one parseable line of `key=value` fields:
+///
+///     progress step=200 time=2.000000e+00 wall_per_step=1.234e-03 steps_per_s=810.4 eta_s=12.3 mass=1.0e+00 ...
+///
+/// Observables are registered by name with a function returning their global
+/// value; the functions are called on every rank (they may be collective).
+class Progress {
+ public:
+  Progress(const Log& log, std::int64_t every, std::int64_t first_step, std::int64_t last_step);
+
+  /// \brief Registers an observable printed on every progress line (and stored in the time series).
+  void add_observable(std::string name, std::function<double()> value);
+  [[nodiscard]] const std::vector<std::string>& observable_names() const { return names_; }
+  /// \brief Evaluates every observable (collective), in registration order.
+  [[nodiscard]] std::vector<double> evaluate() const;
+
+  /// \brief Called after each step; prints a line when the step is due (collective).
+  void after_step(std::int64_t step, double time);
+  /// \brief The line for the given values, without printing (for tests and logs).
+  [[nodiscard]] std::string format(std::int64_t step, double time, double wall_per_step,
+                                   double eta_s, const std::vector<double>& values) const;
+
+ private:
+  const Log* log_;
+  std::int64_t every_, first_step_, last_step_;
+  std::vector<std::string> names_;
+  std::vector<std::function<double()>> values_;
+  std::chrono::steady_clock::time_point start_, last_;
+  std::int64_t last_step_printed_;
+};
+
+}  // namespace fluctus::core
