@@ -31,6 +31,7 @@ add_library(fluctus
   io/xdmf.cpp
   io/time_series.cpp
   io/checkpoint.cpp
+  io/output.cpp
   sim/registry.cpp
   sim/simulation.cpp
   sim/noise_probe.cpp
