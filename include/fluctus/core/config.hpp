@@ -97,9 +97,11 @@ class Config {
   void validate(const Schema& schema);
 
   [[nodiscard]] bool has(std::string_view path) const;
-  /// \brief True if the deck has a top-level table of this name.
+  /// \brief True if the deck (or a `set`) has a top-level table of this name;
+  /// tables validate() creates only to hold defaults do not count.
   [[nodiscard]] bool has_section(std::string_view name) const;
-  /// \brief Names of the deck's top-level tables, in the order they appear.
+  /// \brief Names of the deck's top-level tables, in the order they appear
+  /// (then those first created by a `set`, in order).
   [[nodiscard]] std::vector<std::string> sections() const;
 
   [[nodiscard]] bool get_bool(std::string_view path) const;
@@ -112,7 +114,8 @@ class Config {
   [[nodiscard]] std::vector<std::string> get_strings(std::string_view path) const;
 
   /// \brief Where a key was given: `deck.toml:12:1`, `--set grid.cells=...`, or
-  /// `deck.toml` for a default. For errors found after validation.
+  /// `deck.toml` for a default. For errors found after validation. An array
+  /// element is named `grid.cells[1]`; a table by its header line.
   [[nodiscard]] std::string where(std::string_view path) const;
   /// \brief Throws Error (kConfig) located at `path`: `where(path): path: message`.
   [[noreturn]] void fail(std::string_view path, const std::string& message) const;

@@ -76,6 +76,9 @@ fields = ["rho", "T"]
 
 // The smallest valid deck: the two required keys.
 constexpr const char* kMinimal = "[run]\nsteps = 10\n[grid]\ncells = [4, 4, 4]\n";
+// Its two sections, to build bad decks from.
+const std::string kRun = "[run]\nsteps = 10\n";
+const std::string kGrid = "[grid]\ncells = [4, 4, 4]\n";
 
 // Parses, applies overrides, validates; returns the full what() of the first
 // error (which must be a kConfig error), or "no error".
@@ -312,6 +315,59 @@ TEST(Config, SetCreatesSections) {
   EXPECT_EQ(c.where("grid.cfl"), "deck.toml");
 }
 
+TEST(Config, SetWholeTableAndTopLevelKey) {
+  Config c = Config::from_string("[run]\nsteps = 5\n", "deck.toml");
+  c.set("grid={ cells = [2, 2, 2], cfl = 0.25 }");
+  c.validate(make_schema());
+  EXPECT_EQ(c.get_int3("grid.cells"), (std::array<int, 3>{2, 2, 2}));
+  EXPECT_DOUBLE_EQ(c.get_double("grid.cfl"), 0.25);
+  EXPECT_EQ(c.where("grid.cells[1]"), "--set grid={ cells = [2, 2, 2], cfl = 0.25 }");
+  EXPECT_EQ(deck_error(kRun + kGrid, {"steps=5"}),
+            "--set steps=5: steps: unknown key (did you mean 'run.steps'?)");
+  // A value that is not TOML and does not look like an array or string is text.
+  EXPECT_EQ(deck_error(kRun + kGrid, {"run.scheme=stagered"}),
+            "--set run.scheme=stagered: run.scheme: value 'stagered' is not allowed (expected one of "
+            "'collocated', 'staggered')");
+}
+
+TEST(Config, DeeperPathsAndStringArrayChoices) {
+  Schema s;
+  s.section("physics", "the fluid");
+  s.add({.path = "physics.gas.gamma", .type = ValueType::kDouble, .min = 1.0, .min_exclusive = true});
+  s.add({.path = "physics.gas.mass", .type = ValueType::kDouble, .default_value = 1.0, .min = 0.0,
+         .min_exclusive = true});
+  s.add({.path = "physics.species",
+         .type = ValueType::kStringArray,
+         .default_value = std::vector<std::string>{"a"},
+         .choices = {"a", "b"}});
+  EXPECT_EQ(s.find("physics.species")->expectation(), "an array of strings, each one of 'a', 'b'");
+  const auto error_of = [&](const std::string& deck) {
+    try {
+      Config c = Config::from_string(deck, "deck.toml");
+      c.validate(s);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Config c = Config::from_string("[physics.gas]\ngamma = 1.4\n", "deck.toml");
+  c.validate(s);
+  EXPECT_DOUBLE_EQ(c.get_double("physics.gas.gamma"), 1.4);
+  EXPECT_DOUBLE_EQ(c.get_double("physics.gas.mass"), 1.0);
+  EXPECT_EQ(c.where("physics.gas.gamma"), "deck.toml:2:9");
+  EXPECT_EQ(c.resolved_toml(),
+            "[physics]\nspecies = [\"a\"]\n\n[physics.gas]\ngamma = 1.4\nmass = 1.0\n");
+  EXPECT_EQ(error_of("[physics]\ngas = 3\n"),
+            "deck.toml:2:7: physics.gas: wrong type: got an integer (expected a table)");
+  EXPECT_EQ(error_of("[physics.gas]\ngama = 1.4\n"),
+            "deck.toml:2:1: physics.gas.gama: unknown key (did you mean 'physics.gas.gamma'?)");
+  EXPECT_EQ(error_of("[physics.gas]\nmass = 2\n"),
+            "deck.toml:1:1: physics.gas.gamma: missing required key (expected a number > 1)");
+  EXPECT_EQ(error_of("[physics]\nspecies = [\"a\", \"c\"]\n[physics.gas]\ngamma = 2\n"),
+            "deck.toml:2:17: physics.species[1]: value 'c' is not allowed (expected an array of "
+            "strings, each one of 'a', 'b')");
+}
+
 TEST(Config, CopyAndMove) {
   const Config original = good_config();
   Config copy = original;
@@ -414,9 +470,6 @@ TEST_P(ConfigBadDeck, ExactMessage) {
   const BadDeck& b = GetParam();
   EXPECT_EQ(deck_error(b.deck, b.sets), b.expected) << "deck:\n" << b.deck;
 }
-
-const std::string kRun = "[run]\nsteps = 10\n";
-const std::string kGrid = "[grid]\ncells = [4, 4, 4]\n";
 
 INSTANTIATE_TEST_SUITE_P(
     Messages, ConfigBadDeck,
