@@ -44,8 +44,8 @@ void TimeSeries::add_row(std::int64_t step, double time, const std::vector<doubl
   for (std::size_t i = 0; i < values.size(); ++i) columns_[i + 2].push_back(values[i]);
 }
 
-void TimeSeries::add_row(std::int64_t step, double time,
-                         const std::vector<std::pair<std::string, double>>& values) {
+void TimeSeries::add_named_row(std::int64_t step, double time,
+                               const std::vector<std::pair<std::string, double>>& values) {
   std::vector<double> row(names_.size() - 2, kMissing);
   for (const auto& [name, v] : values) {
     if (name == "step" || name == "time")

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fluctus/core/comm.hpp"
@@ -40,8 +41,14 @@ class TimeSeries {
   void add_row(std::int64_t step, double time, const std::vector<double>& values);
   /// \brief Appends a row from (name, value) pairs, registering new names as
   /// columns; observables that are absent get NaN.
+  void add_named_row(std::int64_t step, double time,
+                     const std::vector<std::pair<std::string, double>>& values);
+  /// \brief Same as add_named_row. (A one-element braced list is ambiguous
+  /// between the add_row overloads: spell out the vector type then.)
   void add_row(std::int64_t step, double time,
-               const std::vector<std::pair<std::string, double>>& values);
+               const std::vector<std::pair<std::string, double>>& values) {
+    add_named_row(step, time, values);
+  }
   /// \brief Drops every row with a step greater than `step` (restart from an earlier state).
   void truncate_after(std::int64_t step);
 
