@@ -37,3 +37,9 @@ endfunction()
 add_subdirectory(unit)
 add_subdirectory(mpi)
 add_subdirectory(package)
+
+# The driver, end to end (exit codes, messages, files, restart; 1 and 2 ranks).
+add_test(NAME test_driver
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/test_driver.sh $<TARGET_FILE:fluctus_app>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/driver_work ${FLUCTUS_MPIEXEC})
+set_tests_properties(test_driver PROPERTIES LABELS "unit;mpi" TIMEOUT 300 PROCESSORS 2)

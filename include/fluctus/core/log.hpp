@@ -41,33 +41,30 @@ class Log {
   std::ostream* err_;
 };
 
-/// \brief Every `every` steps, one parseable line of `key=value` fields:
+/// \brief Every `every` steps (and at the last step), one parseable line of
+/// `key=value` fields on rank 0:
 ///
-///     progress step=200 time=2.000000e+00 wall_per_step=1.234e-03 steps_per_s=810.4 eta_s=12.3 mass=1.0e+00 ...
+///     progress step=200 time=2.000000e+00 wall_per_step=1.234e-03 steps_per_s=810.4 eta_s=12.3 noise_probe.mean=1.2e-03 ...
 ///
-/// Observables are registered by name with a function returning their global
-/// value; the functions are called on every rank (they may be collective).
+/// The observables are whatever the components register (Component::observables).
 class Progress {
  public:
+  /// \param every 0 turns the report off
   Progress(const Log& log, std::int64_t every, std::int64_t first_step, std::int64_t last_step);
 
-  /// \brief Registers an observable printed on every progress line (and stored in the time series).
-  void add_observable(std::string name, std::function<double()> value);
-  [[nodiscard]] const std::vector<std::string>& observable_names() const { return names_; }
-  /// \brief Evaluates every observable (collective), in registration order.
-  [[nodiscard]] std::vector<double> evaluate() const;
-
-  /// \brief Called after each step; prints a line when the step is due (collective).
-  void after_step(std::int64_t step, double time);
-  /// \brief The line for the given values, without printing (for tests and logs).
-  [[nodiscard]] std::string format(std::int64_t step, double time, double wall_per_step,
-                                   double eta_s, const std::vector<double>& values) const;
+  /// \brief True if a line is due after `step` (same on every rank).
+  [[nodiscard]] bool due(std::int64_t step) const {
+    return every_ > 0 && (step % every_ == 0 || step == last_step_);
+  }
+  /// \brief Prints the line for `step` (collective: wall times are reduced over ranks).
+  void report(std::int64_t step, double time, const std::vector<std::pair<std::string, double>>& observables);
+  /// \brief The line for the given values, without printing.
+  [[nodiscard]] static std::string format(std::int64_t step, double time, double wall_per_step, double eta_s,
+                                          const std::vector<std::pair<std::string, double>>& observables);
 
  private:
   const Log* log_;
   std::int64_t every_, first_step_, last_step_;
-  std::vector<std::string> names_;
-  std::vector<std::function<double()>> values_;
   std::chrono::steady_clock::time_point start_, last_;
   std::int64_t last_step_printed_;
 };

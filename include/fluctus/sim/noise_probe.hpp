@@ -44,6 +44,8 @@ class NoiseProbe final : public Component {
   [[nodiscard]] std::optional<Fault> check(std::int64_t step) const override;
 
   [[nodiscard]] const core::Field& field() const { return field_; }
+  /// \brief Running per-cell mean (component 0) and variance (component 1).
+  [[nodiscard]] const core::Field& statistics() const { return stats_; }
 
  private:
   const core::Decomposition* decomposition_;

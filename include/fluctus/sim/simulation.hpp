@@ -105,6 +105,7 @@ class Simulation {
   core::Timers timers_;
   std::unique_ptr<core::Decomposition> decomposition_;
   core::Rng rng_;
+  Registry registry_;  // a copy: the default argument is a temporary
   std::vector<std::unique_ptr<Component>> components_;
   std::unique_ptr<io::TimeSeries> series_;
   std::vector<std::string> files_;
