@@ -40,7 +40,7 @@ Progress::Progress(const Log& log, std::int64_t every, std::int64_t first_step, 
 std::string Progress::format(std::int64_t step, double time, double wall_per_step, double eta_s,
                              const std::vector<std::pair<std::string, double>>& observables) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "progress step=%lld time=%.6e wall_per_step=%.3e steps_per_s=%.4g eta_s=%.1f",
+  std::snprintf(buf, sizeof buf, "progress step=%lld time=%.6e wall_per_step=%.3e steps_per_s=%.4g eta_s=%.4g",
                 static_cast<long long>(step), time, wall_per_step,
                 wall_per_step > 0 ? 1.0 / wall_per_step : 0.0, eta_s);
   std::string line = buf;

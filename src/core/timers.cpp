@@ -27,20 +27,25 @@ std::string Timers::table(Comm comm, double total_seconds) const {
   std::vector<std::string> names;
   std::istringstream in(joined);
   for (std::string n; std::getline(in, n);) names.push_back(n);
+  // "a.b" is a part of phase "a": list it under its parent, indented.
+  std::sort(names.begin(), names.end());
 
   std::ostringstream out;
   char buf[160];
-  std::snprintf(buf, sizeof buf, "%-20s %12s %12s %12s %8s\n", "phase", "min [s]", "avg [s]", "max [s]", "% total");
+  std::snprintf(buf, sizeof buf, "%-24s %12s %12s %12s %8s\n", "phase", "min [s]", "avg [s]", "max [s]", "% total");
   out << buf;
   const double total = comm.max(total_seconds);
   for (const auto& n : names) {
     const double s = seconds(n);
     const double lo = comm.min(s), hi = comm.max(s), avg = comm.sum(s) / comm.size();
-    std::snprintf(buf, sizeof buf, "%-20s %12.4f %12.4f %12.4f %8.1f\n", n.c_str(), lo, avg, hi,
+    const auto dot = n.rfind('.');
+    const bool part = dot != std::string::npos && std::binary_search(names.begin(), names.end(), n.substr(0, dot));
+    const std::string label = part ? "  " + n.substr(dot) : n;
+    std::snprintf(buf, sizeof buf, "%-24s %12.4f %12.4f %12.4f %8.1f\n", label.c_str(), lo, avg, hi,
                   total > 0 ? 100.0 * avg / total : 0.0);
     out << buf;
   }
-  std::snprintf(buf, sizeof buf, "%-20s %12s %12.4f\n", "total (wall)", "", total);
+  std::snprintf(buf, sizeof buf, "%-24s %12s %12.4f\n", "total (wall)", "", total);
   out << buf;
   return out.str();
 }

@@ -11,8 +11,9 @@
 
 namespace fluctus::core {
 
-/// \brief Accumulates wall time per named phase ("llns", "output", ...).
-/// Phases are listed in the order they were first used.
+/// \brief Accumulates wall time per named phase ("llns", "output", ...). A
+/// phase "a.b" is a part of phase "a" (timed inside it): the table lists it
+/// indented under "a", and its share counts within a's, not in addition to it.
 class Timers {
  public:
   /// \brief Adds the time from construction to destruction to one phase.
