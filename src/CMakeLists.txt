@@ -54,7 +54,7 @@ endif()
 # The random-number kernels are the continuum's hot loop: let them be built
 # with the widest vector ISA the machine has (integer-exact, so results never
 # depend on which clone runs).
-set_source_files_properties(core/rng.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(core/rng.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
 
 install(TARGETS fluctus EXPORT fluctusTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
