@@ -1,0 +1,66 @@
+"""fluctus post-processing: read the HDF5 output of a fluctus run and plot it.
+
+Python is for post-processing only; the C++ library never imports it. Use it
+from the source tree with ``PYTHONPATH=<repo>/python`` or ``pip install
+./python``. Needs numpy, h5py and matplotlib (matplotlib only for plotting).
+
+    import fluctus
+    run = fluctus.open_run("out/noise_probe")          # a Run: files by step
+    noise, meta = fluctus.read_field(run.field_files[-1], "noise")  # (z, y, x)
+    series = fluctus.read_series(run.diagnostics)      # dict of numpy columns
+    deck, text = fluctus.read_deck(run.field_files[-1])
+    fig = fluctus.plot_series(series, "noise_probe.variance",
+                              reference={"noise_probe.variance": 1 / 7})
+    fig.savefig("variance.png")
+"""
+
+from .reader import (
+    CHECKPOINT_FORMAT,
+    SOFTWARE,
+    Deck,
+    FluctusError,
+    MissingDataError,
+    NotFluctusFileError,
+    Run,
+    coordinates,
+    fields,
+    open_run,
+    read_attributes,
+    read_deck,
+    read_field,
+    read_series,
+    steps,
+)
+
+__version__ = "0.1.0"
+
+
+def plot_series(*args, **kwargs):
+    """Plots observables against time; see :func:`fluctus.plot.plot_series`.
+
+    matplotlib is imported on first use, so the readers work without it.
+    """
+    from .plot import plot_series as _plot_series
+
+    return _plot_series(*args, **kwargs)
+
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "SOFTWARE",
+    "Deck",
+    "FluctusError",
+    "MissingDataError",
+    "NotFluctusFileError",
+    "Run",
+    "coordinates",
+    "fields",
+    "open_run",
+    "plot_series",
+    "read_attributes",
+    "read_deck",
+    "read_field",
+    "read_series",
+    "steps",
+    "__version__",
+]
