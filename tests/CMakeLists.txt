@@ -43,3 +43,10 @@ add_test(NAME test_driver
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/test_driver.sh $<TARGET_FILE:fluctus_app>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/driver_work ${FLUCTUS_MPIEXEC})
 set_tests_properties(test_driver PROPERTIES LABELS "unit;mpi" TIMEOUT 300 PROCESSORS 2)
+
+# The Python post-processing package (python/) on a real run of the driver.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME test_python_reader COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_reader.py $<TARGET_FILE:fluctus_app> ${CMAKE_CURRENT_BINARY_DIR}/python_work)
+  set_tests_properties(test_python_reader PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;MPLBACKEND=Agg")
+endif()
