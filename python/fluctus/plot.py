@@ -11,7 +11,7 @@ import argparse
 import os
 import sys
 from fractions import Fraction
-from typing import Any, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
