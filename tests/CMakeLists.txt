@@ -35,7 +35,9 @@ function(fluctus_add_test name)
 endfunction()
 
 add_subdirectory(unit)
-add_subdirectory(mpi)
+if(FLUCTUS_ENABLE_MPI)
+  add_subdirectory(mpi)
+endif()
 add_subdirectory(package)
 
 # The driver, end to end (exit codes, messages, files, restart; 1 and 2 ranks).

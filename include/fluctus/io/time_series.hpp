@@ -2,7 +2,7 @@
 /// \brief Diagnostics time series: named columns of doubles kept in memory and
 /// written as extendable HDF5 datasets.
 ///
-/// Design: the diagnostics file `<dir>/diagnostics.h5` is rewritten whole from
+/// Design: the diagnostics file `<dir>/<run.name>_diagnostics.h5` is rewritten whole from
 /// memory at each output, through H5File's partial-name + rename path, so a
 /// killed run never leaves a truncated file; the checkpoint holds the same
 /// TimeSeries (CheckpointWriter::write_series) so a restarted run continues it.
@@ -74,7 +74,7 @@ class TimeSeries {
   std::vector<std::vector<double>> columns_;
 };
 
-/// \brief Writes `path` (e.g. `<dir>/diagnostics.h5`) from scratch: the run
+/// \brief Writes `path` (e.g. `<dir>/<run.name>_diagnostics.h5`) from scratch: the run
 /// attributes on "/" and the series under "/diagnostics", through the
 /// partial-name + rename path. Collective.
 void write_diagnostics_file(const std::string& path, const TimeSeries& series, const RunInfo& info,
