@@ -292,8 +292,13 @@ SimdIsa detect_isa() {
   return SimdIsa::kPortable;
 }
 
+SimdIsa best_isa() {
+  static const SimdIsa best = detect_isa();
+  return best;
+}
+
 std::atomic<int>& isa_slot() {
-  static std::atomic<int> slot{static_cast<int>(detect_isa())};
+  static std::atomic<int> slot{static_cast<int>(best_isa())};
   return slot;
 }
 
@@ -317,7 +322,7 @@ void philox_groups(SimdIsa isa, u32 k0, u32 k1, const u32* c0, const u32* c1, co
 }  // namespace
 
 bool simd_isa_available(SimdIsa isa) {
-  return static_cast<int>(isa) >= 0 && static_cast<int>(isa) <= static_cast<int>(detect_isa());
+  return static_cast<int>(isa) >= 0 && static_cast<int>(isa) <= static_cast<int>(best_isa());
 }
 
 SimdIsa simd_isa() { return static_cast<SimdIsa>(isa_slot().load(std::memory_order_relaxed)); }
@@ -402,11 +407,13 @@ constexpr double kLn2Hi = 6.93147180369123816490e-01;
 constexpr double kLn2Lo = 1.90821492927058770002e-10;
 constexpr double kInvLn2 = 1.44269504088896338700e+00;
 constexpr double kSqrt2 = 1.41421356237309514547;
-}  // namespace
 
-double portable_exp(double x) {
-  // x = k ln2 + r, |r| <= ln2 / 2; exp(x) = 2^k exp(r).
-  const double k = std::floor(x * kInvLn2 + 0.5);
+// Inline so the ziggurat's batched wedge tests can overlap several of them.
+[[gnu::always_inline]] inline double exp_kernel(double x) {
+  // x = k ln2 + r with k = x / ln2 rounded to nearest (adding and removing
+  // 1.5 * 2^52 rounds exactly, without a branch), |r| <= ln2 / 2; exp(x) = 2^k exp(r).
+  constexpr double kRound = 0x1.8p52;
+  const double k = (x * kInvLn2 + kRound) - kRound;
   const double r = (x - k * kLn2Hi) - k * kLn2Lo;
   // Taylor series of exp(r) to r^13 / 13! (truncation < 5e-18 relative), in
   // Estrin's form: the slow path of the ziggurat waits on this, and Estrin's
@@ -433,9 +440,13 @@ double portable_exp(double x) {
   const double s0 = q0 + q1 * r4, s1 = q2 + p1213 * r4;
   const double p = s0 + s1 * r8;
   const auto e = static_cast<long long>(k);
-  if (e < -1022) return p * 0x1p-1022 * std::bit_cast<double>(static_cast<u64>(e + 2045) << 52);
+  if (e < -1022) [[unlikely]]  // 2^k is subnormal: scale in two steps
+    return p * 0x1p-1022 * std::bit_cast<double>(static_cast<u64>(e + 2045) << 52);
   return p * std::bit_cast<double>(static_cast<u64>(e + 1023) << 52);
 }
+}  // namespace
+
+double portable_exp(double x) { return exp_kernel(x); }
 
 double portable_log(double x) {
   // x = 2^e m with m in [sqrt(1/2), sqrt(2)); log m = 2 atanh(s), s = (m - 1)/(m + 1).
@@ -594,7 +605,7 @@ double normal_slow(const ZigguratTables& t, RetryStream& more, u64 w) {
     // under the curve. (Doornik's test divided through by f(x).)
     const double x = u * t.x[layer];
     const double y = t.f[layer] + detail::open_uniform(more.next()) * (t.f[layer + 1] - t.f[layer]);
-    if (y < detail::portable_exp(-0.5 * x * x)) return x;
+    if (y < detail::exp_kernel(-0.5 * x * x)) return x;
     w = more.next();
   }
 }
@@ -637,10 +648,27 @@ class PendingDraws {
     for (std::size_t j = n_; j < padded; ++j) c_[0][j] = c_[1][j] = c_[2][j] = c_[3][j] = 0;
     detail::philox_groups(isa_, ctx_.seed, ctx_.key_base | (1u << 8), c_[0], c_[1], c_[2], c_[3],
                           r_[0], r_[1], padded);
+    // Most pending draws end at the first wedge test, on the first retry word.
+    // Do those tests for all of them in a branch-free pass, so that their exps
+    // overlap; the values are exactly what normal_slow computes for them.
+    const ZigguratTables& t = *ctx_.tables;
     for (std::size_t j = 0; j < n_; ++j) {
+      const unsigned layer = static_cast<unsigned>(w_[j] & 127u);
+      const double x = detail::ziggurat_u(w_[j]) * t.x[layer];
+      const double y =
+          t.f[layer] + detail::open_uniform(r_[0][j]) * (t.f[layer + 1] - t.f[layer]);
+      value_[j] = x;
+      done_[j] = (layer != 0) & (y < detail::exp_kernel(-0.5 * x * x));
+    }
+    // The rest (tails, and wedge rejections that start over) take the slow path.
+    for (std::size_t j = 0; j < n_; ++j) {
+      if (done_[j]) {
+        *dst_[j] = value_[j];
+        continue;
+      }
       const u64 id = u64{c_[1][j]} | (u64{c_[2][j]} << 32);
       RetryStream more(ctx_.seed, ctx_.key_base, id, ctx_.step, c_[0][j], r_[0][j], r_[1][j]);
-      *dst_[j] = normal_slow(*ctx_.tables, more, w_[j]);
+      *dst_[j] = normal_slow(t, more, w_[j]);
     }
     n_ = 0;
   }
@@ -653,6 +681,8 @@ class PendingDraws {
   alignas(64) u64 r_[2][kChunk];
   u64 w_[kChunk];
   double* dst_[kChunk];
+  double value_[kChunk];
+  bool done_[kChunk];
 };
 
 // The lanes of one pass: lane l is id + l * id_step, draw m + l * m_step.

@@ -67,10 +67,10 @@ void uniform_pass(SimdIsa isa, const std::uint64_t* w, std::size_t n, double* ds
 
 /// \brief exp(x) from IEEE +, -, *, / only (Cody-Waite reduction and a
 /// degree-13 Taylor polynomial), so it is bitwise the same on every machine
-/// and libm; within 2 ulp of exp. Valid for -708 <= x <= 709.
+/// and libm; within 2.5 ulp of exp. Valid for -708 <= x <= 709.
 [[nodiscard]] double portable_exp(double x);
 /// \brief log(x) for finite x > 0 (normal numbers), likewise machine-independent
-/// (an atanh series on the mantissa); within 2 ulp of log.
+/// (an atanh series on the mantissa); within 2.5 ulp of log.
 [[nodiscard]] double portable_log(double x);
 
 }  // namespace fluctus::core::detail

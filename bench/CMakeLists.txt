@@ -1,0 +1,10 @@
+# Google Benchmark kernels (FLUCTUS_ENABLE_BENCH=ON). Build them in a Release
+# tree; run e.g. `bench/bench_rng --benchmark_min_time=0.5`.
+find_package(benchmark REQUIRED)
+find_package(GSL REQUIRED)
+
+# Random numbers: Rng::fill_normal / fill_uniform / normal against GSL's
+# Mersenne twister + ziggurat, in normals per second.
+add_executable(bench_rng bench_rng.cpp)
+target_link_libraries(bench_rng PRIVATE fluctus::fluctus benchmark::benchmark GSL::gsl
+                                        Random123::Random123 fluctus_warnings)
