@@ -132,15 +132,22 @@ BENCHMARK(BM_GslMt19937Ziggurat);
 // scalar r123::Philox4x32 against the batched kernel.
 void BM_PhiloxScalarRandom123(benchmark::State& state) {
   const r123::Philox4x32 philox;
-  std::vector<std::uint64_t> out(kBlock);
+  // The same counters as BM_PhiloxBatched, read from memory so that none folds away.
+  std::vector<std::uint32_t> c0(kBlock, 0), c1(kBlock), c2(kBlock, 0), c3(kBlock, 0);
+  for (std::size_t i = 0; i < kBlock; ++i) c1[i] = static_cast<std::uint32_t>(i);
+  std::vector<std::uint64_t> w01(kBlock), w23(kBlock);
   std::uint32_t step = 0;
   for (auto _ : state) {
+    std::fill(c3.begin(), c3.end(), step++);
+    benchmark::DoNotOptimize(c0.data());
+    benchmark::DoNotOptimize(c2.data());
     for (std::size_t i = 0; i < kBlock; ++i) {
-      const auto b = philox({{0, static_cast<std::uint32_t>(i), 0, step}}, {{1, 2}});
-      out[i] = b[0] ^ b[1] ^ b[2] ^ b[3];
+      const auto b = philox({{c0[i], c1[i], c2[i], c3[i]}}, {{1, 2}});
+      w01[i] = b[0] | (std::uint64_t{b[1]} << 32);
+      w23[i] = b[2] | (std::uint64_t{b[3]} << 32);
     }
-    ++step;
-    benchmark::DoNotOptimize(out.data());
+    benchmark::DoNotOptimize(w01.data());
+    benchmark::DoNotOptimize(w23.data());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kBlock));

@@ -9,8 +9,8 @@
 /// (pmuludq) does 4 (AVX2) or 8 (AVX-512) of them. GCC 12 does not find that
 /// on its own: written as plain uint64 loops it emulates full 64x64-bit
 /// multiplies with shift/add chains and is slower than the scalar code, so
-/// the vector kernels below use intrinsics, next to a plain-loop portable
-/// kernel. All of them are integer-exact, and the floating-point steps after
+/// the vector kernels below use intrinsics, next to a portable kernel that is
+/// Random123's scalar generator. All of them are integer-exact, and the floating-point steps after
 /// them are exactly rounded IEEE operations (no libm, no FMA contraction: see
 /// src/CMakeLists.txt), so every kernel and every machine gives bitwise the
 /// same numbers; the unit tests check each kernel against the scalar path and
@@ -44,8 +44,8 @@ namespace {
 using u32 = std::uint32_t;
 using u64 = std::uint64_t;
 
-// Philox4x32 multipliers and Weyl key increments, taken from Random123 so the
-// batched kernels cannot drift from r123::Philox4x32.
+// Philox4x32 multipliers and Weyl key increments (Salmon et al. 2011), taken
+// from Random123 so the vector kernels cannot drift from r123::Philox4x32.
 constexpr u32 kM0 = PHILOX_M4x32_0;
 constexpr u32 kM1 = PHILOX_M4x32_1;
 constexpr u32 kW0 = PHILOX_W32_0;
@@ -60,24 +60,15 @@ constexpr u64 kMantissa = 0x000FFFFFFFFFFFFFu;  // the 52 fraction bits
 // ---------------------------------------------------------------------------
 // Portable kernels (plain C++).
 
+// Random123's own scalar generator, one counter at a time.
 void philox_portable(u32 k0, u32 k1, const u32* c0, const u32* c1, const u32* c2, const u32* c3,
                      u64* w01, u64* w23, std::size_t n) {
+  const r123::Philox4x32 philox;
+  const r123::Philox4x32::key_type key = {{k0, k1}};
   for (std::size_t l = 0; l < n; ++l) {
-    u32 x0 = c0[l], x1 = c1[l], x2 = c2[l], x3 = c3[l];
-    u32 a = k0, b = k1;
-    for (int r = 0; r < kRounds; ++r) {
-      // One Philox S-box round (Salmon et al. 2011, eq. 2), as r123's _philox4x32round.
-      const u64 p0 = u64{kM0} * x0;
-      const u64 p1 = u64{kM1} * x2;
-      x0 = static_cast<u32>(p1 >> 32) ^ x1 ^ a;
-      x1 = static_cast<u32>(p1);
-      x2 = static_cast<u32>(p0 >> 32) ^ x3 ^ b;
-      x3 = static_cast<u32>(p0);
-      a += kW0;
-      b += kW1;
-    }
-    w01[l] = u64{x0} | (u64{x1} << 32);
-    w23[l] = u64{x2} | (u64{x3} << 32);
+    const r123::Philox4x32::ctr_type x = philox({{c0[l], c1[l], c2[l], c3[l]}}, key);
+    w01[l] = u64{x[0]} | (u64{x[1]} << 32);
+    w23[l] = u64{x[2]} | (u64{x[3]} << 32);
   }
 }
 
@@ -141,19 +132,23 @@ void uniform_portable(const u64* w, std::size_t n, double* dst) { uniform_body(w
   const __m256i m0 = _mm256_set1_epi64x(kM0), m1 = _mm256_set1_epi64x(kM1);
   // Two independent groups of 4 lanes per iteration hide the multiply latency.
   for (std::size_t l = 0; l + 8 <= n; l += 8) {
-    __m256i a0 = load_avx2(c0 + l), a1 = load_avx2(c1 + l), a2 = load_avx2(c2 + l), a3 = load_avx2(c3 + l);
-    __m256i b0 = load_avx2(c0 + l + 4), b1 = load_avx2(c1 + l + 4), b2 = load_avx2(c2 + l + 4),
-            b3 = load_avx2(c3 + l + 4);
+    __m256i a0 = load_avx2(c0 + l), a1 = load_avx2(c1 + l);
+    __m256i a2 = load_avx2(c2 + l), a3 = load_avx2(c3 + l);
+    __m256i b0 = load_avx2(c0 + l + 4), b1 = load_avx2(c1 + l + 4);
+    __m256i b2 = load_avx2(c2 + l + 4), b3 = load_avx2(c3 + l + 4);
+    // One Philox round (Salmon et al. 2011, as r123's _philox4x32round):
+    // (x0, x1, x2, x3) <- (hi(M1 x2) ^ x1 ^ k0, lo(M1 x2), hi(M0 x0) ^ x3 ^ k1, lo(M0 x0)),
+    // with the key bumped by (W0, W1) each round. x1 ^ k is off the multiply's path.
 #pragma GCC unroll 10
     for (int r = 0; r < kRounds; ++r) {
       const __m256i pa0 = _mm256_mul_epu32(a0, m0), pa1 = _mm256_mul_epu32(a2, m1);
       const __m256i pb0 = _mm256_mul_epu32(b0, m0), pb1 = _mm256_mul_epu32(b2, m1);
-      a0 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(pa1, 32), a1), ka[r]);
-      a2 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(pa0, 32), a3), kb[r]);
+      a0 = _mm256_xor_si256(_mm256_srli_epi64(pa1, 32), _mm256_xor_si256(a1, ka[r]));
+      a2 = _mm256_xor_si256(_mm256_srli_epi64(pa0, 32), _mm256_xor_si256(a3, kb[r]));
       a1 = pa1;
       a3 = pa0;
-      b0 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(pb1, 32), b1), ka[r]);
-      b2 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(pb0, 32), b3), kb[r]);
+      b0 = _mm256_xor_si256(_mm256_srli_epi64(pb1, 32), _mm256_xor_si256(b1, ka[r]));
+      b2 = _mm256_xor_si256(_mm256_srli_epi64(pb0, 32), _mm256_xor_si256(b3, kb[r]));
       b1 = pb1;
       b3 = pb0;
     }
@@ -221,13 +216,16 @@ constexpr __mmask8 kAll = 0xFF;
   const __m512i m0 = _mm512_set1_epi64(kM0), m1 = _mm512_set1_epi64(kM1);
   constexpr int kXor3 = 0x96;  // ternary-logic truth table of a ^ b ^ c
   for (std::size_t l = 0; l + 16 <= n; l += 16) {
-    __m512i a0 = load_avx512(c0 + l), a1 = load_avx512(c1 + l), a2 = load_avx512(c2 + l), a3 = load_avx512(c3 + l);
-    __m512i b0 = load_avx512(c0 + l + 8), b1 = load_avx512(c1 + l + 8), b2 = load_avx512(c2 + l + 8),
-            b3 = load_avx512(c3 + l + 8);
+    __m512i a0 = load_avx512(c0 + l), a1 = load_avx512(c1 + l);
+    __m512i a2 = load_avx512(c2 + l), a3 = load_avx512(c3 + l);
+    __m512i b0 = load_avx512(c0 + l + 8), b1 = load_avx512(c1 + l + 8);
+    __m512i b2 = load_avx512(c2 + l + 8), b3 = load_avx512(c3 + l + 8);
 #pragma GCC unroll 10
     for (int r = 0; r < kRounds; ++r) {
-      const __m512i pa0 = _mm512_maskz_mul_epu32(kAll, a0, m0), pa1 = _mm512_maskz_mul_epu32(kAll, a2, m1);
-      const __m512i pb0 = _mm512_maskz_mul_epu32(kAll, b0, m0), pb1 = _mm512_maskz_mul_epu32(kAll, b2, m1);
+      const __m512i pa0 = _mm512_maskz_mul_epu32(kAll, a0, m0);
+      const __m512i pa1 = _mm512_maskz_mul_epu32(kAll, a2, m1);
+      const __m512i pb0 = _mm512_maskz_mul_epu32(kAll, b0, m0);
+      const __m512i pb1 = _mm512_maskz_mul_epu32(kAll, b2, m1);
       a0 = _mm512_ternarylogic_epi64(_mm512_maskz_srli_epi64(kAll, pa1, 32), a1, ka[r], kXor3);
       a2 = _mm512_ternarylogic_epi64(_mm512_maskz_srli_epi64(kAll, pa0, 32), a3, kb[r], kXor3);
       a1 = pa1;
@@ -258,8 +256,8 @@ constexpr __mmask8 kAll = 0xFF;
     const __m512i layer = _mm512_and_si512(v, layer_mask);
     const __m512d x = _mm512_mask_i64gather_pd(_mm512_setzero_pd(), kAll, layer, t.x, 8);
     const __m512d r = _mm512_mask_i64gather_pd(_mm512_setzero_pd(), kAll, layer, t.r, 8);
-    const __m512d f = _mm512_castsi512_pd(
-        _mm512_or_si512(_mm512_and_si512(_mm512_maskz_srli_epi64(kAll, v, 11), mantissa), one_bits));
+    const __m512i fraction = _mm512_and_si512(_mm512_maskz_srli_epi64(kAll, v, 11), mantissa);
+    const __m512d f = _mm512_castsi512_pd(_mm512_or_si512(fraction, one_bits));
     const __m512d u =
         _mm512_sub_pd(f, _mm512_mask_blend_pd(_mm512_test_epi64_mask(v, sign_bit), two, one));
     _mm512_storeu_pd(dst + l, _mm512_mul_pd(u, x));
@@ -485,7 +483,8 @@ const ZigguratTables& ziggurat_tables() {
     }
     z.x[ZigguratTables::kLayers] = 0.0;
     for (int i = 0; i < ZigguratTables::kLayers; ++i) z.r[i] = z.x[i + 1] / z.x[i];
-    for (int i = 0; i <= ZigguratTables::kLayers; ++i) z.f[i] = portable_exp(-0.5 * z.x[i] * z.x[i]);
+    for (int i = 0; i <= ZigguratTables::kLayers; ++i)
+      z.f[i] = portable_exp(-0.5 * z.x[i] * z.x[i]);
     return z;
   }();
   return tables;
@@ -513,7 +512,8 @@ void check_stage(u32 stage, const char* where) {
 void check_index(u64 index, const char* what, const char* where) {
   if (index >= kIndexLimit)
     throw Error(ErrorKind::kRuntime, where,
-                std::string(what) + " " + std::to_string(index) + " is out of range (must be < 2^31)");
+                std::string(what) + " " + std::to_string(index) +
+                    " is out of range (must be < 2^31)");
 }
 
 // key[1]: purpose in bits 16..31, ziggurat retry iteration in 8..15 (0 for the
@@ -524,7 +524,8 @@ constexpr u32 key_high(RngPurpose purpose, u32 retry, u32 stage) {
 
 std::array<u32, 4> philox(u32 k0, u32 k1, u32 c0, u64 id, u32 step) {
   const r123::Philox4x32 generator;
-  const r123::Philox4x32::ctr_type ctr = {{c0, static_cast<u32>(id), static_cast<u32>(id >> 32), step}};
+  const r123::Philox4x32::ctr_type ctr = {
+      {c0, static_cast<u32>(id), static_cast<u32>(id >> 32), step}};
   const r123::Philox4x32::key_type key = {{k0, k1}};
   const r123::Philox4x32::ctr_type out = generator(ctr, key);
   return {out[0], out[1], out[2], out[3]};
@@ -712,7 +713,8 @@ void fill(Kind kind, u32 seed, RngPurpose purpose, u64 id0, std::size_t n_ids, u
   if (per_id > kIndexLimit) check_index(per_id - 1, "index", where);
   if (per_id > 1 && stride < n_ids)
     throw Error(ErrorKind::kRuntime, where,
-                "stride " + std::to_string(stride) + " is smaller than n_ids " + std::to_string(n_ids));
+                "stride " + std::to_string(stride) + " is smaller than n_ids " +
+                    std::to_string(n_ids));
   if (n_ids == 0 || per_id == 0) return;
 
   const SimdIsa isa = detail::simd_isa();
@@ -816,8 +818,8 @@ void Rng::fill_uniform(RngPurpose purpose, std::uint64_t id0, std::size_t n_ids,
        "Rng::fill_uniform");
 }
 
-void Rng::fill_normal(RngPurpose purpose, std::uint64_t id0, std::size_t n_ids, std::uint32_t per_id,
-                      std::uint32_t step, std::uint32_t stage, double* out,
+void Rng::fill_normal(RngPurpose purpose, std::uint64_t id0, std::size_t n_ids,
+                      std::uint32_t per_id, std::uint32_t step, std::uint32_t stage, double* out,
                       std::size_t stride) const {
   fill(Kind::kNormal, seed_, purpose, id0, n_ids, per_id, step, stage, out, stride,
        "Rng::fill_normal");

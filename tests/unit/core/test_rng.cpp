@@ -87,7 +87,9 @@ TEST(Rng, BatchedPhiloxMatchesRandom123OnEveryInstructionSet) {
         for (std::size_t l = 0; l < n; ++l)
           for (auto& v : c) {
             const std::uint64_t r = rnd();
-            v[l] = (r % 8 == 0) ? 0u : (r % 8 == 1) ? 0xFFFFFFFFu : static_cast<std::uint32_t>(r >> 16);
+            v[l] = (r % 8 == 0)   ? 0u
+                   : (r % 8 == 1) ? 0xFFFFFFFFu
+                                  : static_cast<std::uint32_t>(r >> 16);
           }
         std::vector<std::uint64_t> w01(n), w23(n);
         detail::philox4x32_10_batch(isa, k0, k1, c[0].data(), c[1].data(), c[2].data(), c[3].data(),
@@ -236,15 +238,18 @@ double reference_normal(const Rng& rng, RngPurpose p, std::uint64_t id, std::uin
   const auto next = [&] {
     if (queue.empty()) {
       ++retry;
-      const auto r = r123_block(rng.seed(), key1(p, retry, stage), m, static_cast<std::uint32_t>(id),
-                                static_cast<std::uint32_t>(id >> 32), step);
+      const auto r = r123_block(rng.seed(), key1(p, retry, stage), m,
+                                static_cast<std::uint32_t>(id), static_cast<std::uint32_t>(id >> 32),
+                                step);
       queue = {r[2] | (std::uint64_t{r[3]} << 32), r[0] | (std::uint64_t{r[1]} << 32)};
     }
     const std::uint64_t v = queue.back();
     queue.pop_back();
     return v;
   };
-  const auto open01 = [](std::uint64_t v) { return (static_cast<double>(v >> 12) + 0.5) * 0x1p-52; };
+  const auto open01 = [](std::uint64_t v) {
+    return (static_cast<double>(v >> 12) + 0.5) * 0x1p-52;
+  };
   path = 0;
   for (;;) {
     const unsigned layer = static_cast<unsigned>(w & 127u);
@@ -487,7 +492,8 @@ TEST(RngStatistics, NormalDistributionAndTails) {
   const std::vector<double> x = normal_sample(303, 4000, 250);
   const double n = static_cast<double>(x.size());
   constexpr int kBins = 100;
-  // counts[0]: x < -5; counts[b], 1 <= b <= kBins: [-5 + 0.1 (b-1), -5 + 0.1 b); counts[kBins+1]: x >= 5.
+  // counts[0]: x < -5; counts[b], 1 <= b <= kBins: [-5 + 0.1 (b-1), -5 + 0.1 b);
+  // counts[kBins + 1]: x >= 5.
   std::vector<double> counts(kBins + 2, 0.0);
   double beyond3 = 0, beyond_r = 0, above_r = 0, below_r = 0, beyond4 = 0;
   const double r = detail::ZigguratTables::kR;
@@ -570,7 +576,8 @@ TEST(RngStatistics, NeighbouringStreamsAreUncorrelated) {
   const Rng rng(404);
   constexpr std::size_t kIds = 2000;
   constexpr std::uint32_t kPer = 100;  // N = 2e5 draws per stream set
-  const auto sample = [&](RngPurpose p, std::uint64_t id0, std::uint32_t step, std::uint32_t stage) {
+  const auto sample = [&](RngPurpose p, std::uint64_t id0, std::uint32_t step,
+                          std::uint32_t stage) {
     std::vector<double> v(kIds * kPer);
     rng.fill_normal(p, id0, kIds, kPer, step, stage, v.data(), kIds);
     return v;
