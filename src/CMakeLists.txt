@@ -32,9 +32,12 @@ add_library(fluctus
   io/time_series.cpp
   io/checkpoint.cpp
   io/output.cpp
+  llns/collocated_rk3.cpp
+  llns/initial_state.cpp
   sim/registry.cpp
   sim/simulation.cpp
   sim/noise_probe.cpp
+  sim/continuum.cpp
 )
 add_library(fluctus::fluctus ALIAS fluctus)
 set_target_properties(fluctus PROPERTIES EXPORT_NAME fluctus POSITION_INDEPENDENT_CODE ON)

@@ -1,5 +1,6 @@
 #include "fluctus/core/error.hpp"
 #include "fluctus/sim/component.hpp"
+#include "fluctus/sim/continuum.hpp"
 #include "fluctus/sim/noise_probe.hpp"
 
 namespace fluctus::sim {
@@ -15,7 +16,10 @@ const ComponentType* Registry::find(const std::string& name) const {
   return nullptr;
 }
 
-void register_builtin_components(Registry& registry) { registry.add(NoiseProbe::type()); }
+void register_builtin_components(Registry& registry) {
+  registry.add(NoiseProbe::type());
+  registry.add(Continuum::type());
+}
 
 Registry builtin_registry() {
   Registry r;

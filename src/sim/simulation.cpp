@@ -25,8 +25,8 @@ void declare_core_keys(core::Schema& s) {
   s.section("run", "what to run: steps, time step, seed, name of the outputs");
   s.add({.path = "run.steps", .type = ValueType::kInt, .min = 0.0, .units = "1",
          .doc = "number of time steps of the run (a restart continues up to this step)"});
-  s.add({.path = "run.dt", .type = ValueType::kDouble, .min = 0.0, .min_exclusive = true,
-         .units = "time", .doc = "time step"});
+  s.add({.path = "run.dt", .type = ValueType::kDouble, .default_value = 0.0, .min = 0.0,
+         .units = "time", .doc = "time step; 0 lets the components choose it (e.g. continuum.cfl)"});
   s.add({.path = "run.seed", .type = ValueType::kInt, .default_value = std::int64_t{1}, .min = 0.0,
          .max = 4294967295.0, .units = "1",
          .doc = "key of every random number (Philox); the same seed gives the same run on any rank count"});
@@ -211,6 +211,15 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
     for (const auto& t : registry.types()) known += (known.empty() ? "" : ", ") + t.name;
     throw Error(ErrorKind::kConfig, deck_.source_name(),
                 "the deck names no component to run (add one of the sections: " + known + ")");
+  }
+  if (params_.dt == 0) {
+    std::optional<double> dt;
+    for (const auto& c : components_)
+      if (auto s = c->suggested_dt()) dt = dt ? std::min(*dt, *s) : *s;
+    if (!dt)
+      deck_.fail("run.dt", "is 0, and no component chooses a time step (give run.dt, or continuum.cfl)");
+    params_.dt = *dt;
+    log_.info("time step from the components: run.dt = " + std::to_string(params_.dt));
   }
 }
 

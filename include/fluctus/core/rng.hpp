@@ -20,6 +20,7 @@ enum class RngPurpose : std::uint16_t {
   kBoundary = 5,
   kReservoir = 6,
   kStructure = 7,
+  kContinuumInit = 8,   ///< initial fluctuations of the continuum state
 };
 
 /// \brief Philox4x32-10 keyed by a 32-bit seed. A stream is named by (purpose,

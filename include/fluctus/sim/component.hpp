@@ -70,6 +70,9 @@ class Component {
   virtual void restore(const io::H5File& file, const std::string& group) = 0;
   /// \brief Checks the state after a step (local; the Simulation reduces over ranks).
   [[nodiscard]] virtual std::optional<Fault> check(std::int64_t step) const = 0;
+  /// \brief The time step this component asks for when the deck gives run.dt = 0
+  /// (e.g. from a CFL number); collective. None: no preference.
+  [[nodiscard]] virtual std::optional<double> suggested_dt() const { return std::nullopt; }
 };
 
 /// \brief How to declare and build one kind of component.

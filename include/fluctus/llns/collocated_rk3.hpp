@@ -1,0 +1,116 @@
+/// \file collocated_rk3.hpp
+/// \brief Explicit three-stage RK fluctuating compressible Navier–Stokes on a
+/// collocated grid (Donev, Vanden-Eijnden, Garcia, Bell, CAMCOS 5:149, 2010),
+/// with the discretisation of docs/theory.md §2.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fluctus/core/decomposition.hpp"
+#include "fluctus/core/field.hpp"
+#include "fluctus/core/rng.hpp"
+#include "fluctus/llns/gas.hpp"
+
+namespace fluctus::llns {
+
+/// \brief Component indices of the conserved state U = (ρ, j_x, j_y, j_z, E[, ρc]).
+enum : int { kRho = 0, kJx = 1, kJy = 2, kJz = 3, kEnergy = 4, kRhoC = 5 };
+
+/// \brief Stage weights of the noise: stage k uses W_A + w_k W_B (PHYSICS.md §2.1).
+struct RK3Weights {
+  double w1 = 0, w2 = 0, w3 = 0;
+  bool two_noises = true;  ///< false: every stage uses W_A alone ("RK3 with a single noise")
+  /// \brief The weakly second-order weights ((2√2+√3)/5, (−4√2+3√3)/5, (√2−2√3)/10).
+  [[nodiscard]] static RK3Weights donev();
+  /// \brief (−√3, √3, 0), the choice of Balboa et al. 2012.
+  [[nodiscard]] static RK3Weights balboa();
+  /// \brief One noise per step, the same in every stage.
+  [[nodiscard]] static RK3Weights single_noise();
+};
+
+/// \brief Parameters of the collocated LLNS solver.
+struct LlnsParams {
+  IdealGas gas;
+  bool noise = true;         ///< false: deterministic Navier–Stokes, same code path
+  double noise_scale = 1.0;  ///< multiplies every stochastic flux (1: physical; tests break it on purpose)
+  RK3Weights weights = RK3Weights::donev();
+};
+
+/// \brief Time-integrated fluxes through a chosen set of faces over the last
+/// step, exactly as the RK3 combination applied them: Φ = Δt (F₁ + F₂ + 4F₃)/6,
+/// per conserved component, in conserved-quantity units per face area.
+class FluxRegister {
+ public:
+  /// \brief A face: the low face along `dir` of global cell `cell`.
+  struct Face {
+    int dir = 0;
+    std::array<int, 3> cell{};
+  };
+  void add_face(const Face& f) { faces_.push_back(f); }
+  [[nodiscard]] const std::vector<Face>& faces() const { return faces_; }
+  /// \brief Φ of face `n`, component `c` (valid on the rank that owns the face's cell).
+  [[nodiscard]] double flux(std::size_t n, int c) const { return values_[n * kMaxComp + c]; }
+  static constexpr int kMaxComp = 6;
+
+ private:
+  friend class CollocatedRK3;
+  std::vector<Face> faces_;
+  std::vector<double> values_;
+};
+
+/// \brief Advances U = (ρ, j, E) on a periodic grid by the RK3 scheme of
+/// docs/theory.md §2: fourth-order interpolated hyperbolic fluxes, compact
+/// heat and viscous fluxes plus the node part of the stress, stochastic fluxes
+/// on faces and nodes with discrete fluctuation–dissipation balance. Inactive
+/// directions carry no flux and no noise. Mass, momentum and energy are
+/// conserved to round-off (flux form; a face shared by two ranks computes the
+/// same flux on both, from the same global-id-keyed random numbers).
+class CollocatedRK3 {
+ public:
+  static constexpr int kGhost = 2;
+
+  CollocatedRK3(const core::Decomposition& decomposition, const LlnsParams& params);
+
+  /// \brief The run's seed: the key of every stochastic flux.
+  void set_seed(std::uint32_t seed);
+  /// \brief A zero state with the solver's layout (5 components, 2 ghost layers).
+  [[nodiscard]] core::Field make_state() const;
+  /// \brief One step of length dt (time units) from step number `step` (keys the noise).
+  void advance(core::Field& U, double dt, std::int64_t step);
+  /// \brief Largest stable dt estimate: advective cfl · min Δx/(|v| + c_s) and
+  /// the diffusive limit; collective.
+  [[nodiscard]] double stable_dt(const core::Field& U, double cfl) const;
+
+  [[nodiscard]] const LlnsParams& params() const { return params_; }
+  [[nodiscard]] FluxRegister& flux_register() { return register_; }
+  /// \brief Cumulative time spent drawing random numbers, in fluxes, in halo exchange (s).
+  [[nodiscard]] std::array<double, 3> phase_seconds() const { return seconds_; }
+
+ private:
+  void draw_noise(std::int64_t step);
+  void primitives(const core::Field& U);
+  void rhs(const core::Field& U, double dt, double w, double register_weight);
+  void node_stress(double noise_amp_scale, double w);
+  void face_fluxes(int d, const core::Field& U, double noise_amp_scale, double w);
+
+  const core::Decomposition* dec_;
+  LlnsParams params_;
+  core::Rng rng_;
+  std::array<bool, 3> active_{};
+  std::array<double, 3> dx_{};
+  double dV_ = 1;
+  core::Field prim_;   ///< v_x, v_y, v_z, T, P, η, κ on cells (ghost 2)
+  core::Field stage_;  ///< RK stage state
+  core::Field dU_;     ///< right-hand side on owned cells
+  std::array<core::Field, 3> flux_;     ///< face fluxes per direction (5 components)
+  std::array<core::Field, 3> noise_a_, noise_b_;  ///< per d-face: 4 normals (j_x, j_y, j_z, E) per set
+  core::Field node_noise_a_, node_noise_b_;       ///< one normal per node per set
+  core::Field node_;   ///< node stress T_ba, component 3b + a (flux of j_a through b-faces)
+  FluxRegister register_;
+  std::array<double, 3> seconds_{};
+};
+
+}  // namespace fluctus::llns

@@ -1,0 +1,35 @@
+/// \file initial_state.hpp
+/// \brief Initial states of the continuum solver and its conserved totals.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "fluctus/core/decomposition.hpp"
+#include "fluctus/core/field.hpp"
+#include "fluctus/core/rng.hpp"
+#include "fluctus/llns/gas.hpp"
+
+namespace fluctus::llns {
+
+/// \brief Initial state and time-step choice of the `[continuum]` section.
+struct ContinuumInit {
+  double rho0 = 1.0;                          ///< density (mass/length³)
+  double T0 = 1.0;                            ///< temperature (energy units, k_B = 1)
+  std::array<double, 3> velocity{0, 0, 0};    ///< mean velocity (length/time)
+  std::string kind = "equilibrium";           ///< equilibrium | uniform | sound_wave | shear_wave
+  double amplitude = 1e-3;                    ///< relative wave amplitude
+  std::array<int, 3> mode{1, 0, 0};           ///< wave mode numbers
+  double cfl = 0.0;                           ///< > 0: dt = cfl × stable step (run.dt = 0)
+};
+
+/// \brief Fills U with the initial state: uniform, a small-amplitude plane
+/// sound or shear wave, or equilibrium fluctuations drawn per cell with the
+/// variances of PHYSICS.md §2.5 (keyed by seed and global cell id).
+void initialise_state(core::Field& U, const core::Decomposition& dec, const IdealGas& gas,
+                      const ContinuumInit& init, const core::Rng& rng);
+
+/// \brief Global totals ΔV Σ U of mass, momentum and energy (collective).
+[[nodiscard]] std::array<double, 5> conserved_totals(const core::Field& U, const core::Decomposition& dec);
+
+}  // namespace fluctus::llns

@@ -1,0 +1,74 @@
+#include "fluctus/llns/initial_state.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "fluctus/llns/collocated_rk3.hpp"
+
+namespace fluctus::llns {
+
+void initialise_state(core::Field& U, const core::Decomposition& dec, const IdealGas& gas,
+                      const ContinuumInit& init, const core::Rng& rng) {
+  const core::Grid& g = dec.grid();
+  const core::Box& box = dec.local_box();
+  const double dV = g.cell_volume(), cv = gas.cv();
+  const double rho0 = init.rho0, T0 = init.T0;
+  // Equilibrium standard deviations per cell (PHYSICS.md §2.5).
+  const double s_rho = std::sqrt(rho0 * gas.mass / dV), s_v = std::sqrt(T0 / (rho0 * dV)),
+               s_T = std::sqrt(T0 * T0 / (rho0 * cv * dV));
+  const double cs = gas.sound_speed(T0);
+  for (int k = 0; k < box.n[2]; ++k)
+    for (int j = 0; j < box.n[1]; ++j)
+      for (int i = 0; i < box.n[0]; ++i) {
+        const int I = box.lo[0] + i, J = box.lo[1] + j, K = box.lo[2] + k;
+        double rho = rho0, T = T0;
+        std::array<double, 3> v = init.velocity;
+        if (init.kind == "equilibrium") {
+          const auto id = static_cast<std::uint64_t>(g.cell_id(I, J, K));
+          auto n = [&](std::uint32_t m) { return rng.normal(core::RngPurpose::kContinuumInit, id, 0, 0, m); };
+          rho += s_rho * n(0);
+          for (int a = 0; a < 3; ++a) v[a] += s_v * n(1 + a);
+          T += s_T * n(4);
+        } else if (init.kind == "sound_wave" || init.kind == "shear_wave") {
+          double phase = 0, knorm2 = 0;
+          std::array<double, 3> kv{};
+          const std::array<int, 3> idx{I, J, K};
+          for (int d = 0; d < 3; ++d) {
+            kv[d] = 2 * std::numbers::pi * init.mode[d] / g.length(d);
+            phase += kv[d] * (g.cell_center(d, idx[d]) - g.origin(d));
+            knorm2 += kv[d] * kv[d];
+          }
+          const double A = init.amplitude * std::cos(phase), kn = std::sqrt(knorm2);
+          if (init.kind == "sound_wave") {
+            // Right-running adiabatic wave: δρ/ρ = A, δv = A c_s k̂, δT/T = (γ−1)A.
+            rho *= 1 + A;
+            for (int d = 0; d < 3; ++d) v[d] += A * cs * kv[d] / kn;
+            T *= 1 + (IdealGas::kGamma - 1) * A;
+          } else {
+            // Transverse velocity along the first direction orthogonal to k.
+            const int t = std::abs(kv[0]) > 0 ? 1 : 0;
+            v[t] += A * cs;
+          }
+        }
+        U(kRho, i, j, k) = rho;
+        U(kJx, i, j, k) = rho * v[0];
+        U(kJy, i, j, k) = rho * v[1];
+        U(kJz, i, j, k) = rho * v[2];
+        U(kEnergy, i, j, k) = rho * (cv * T + 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+      }
+}
+
+std::array<double, 5> conserved_totals(const core::Field& U, const core::Decomposition& dec) {
+  const core::Box& box = dec.local_box();
+  std::vector<double> sums(5, 0.0);
+  for (int c = 0; c < 5; ++c)
+    for (int k = 0; k < box.n[2]; ++k)
+      for (int j = 0; j < box.n[1]; ++j)
+        for (int i = 0; i < box.n[0]; ++i) sums[c] += U(c, i, j, k);
+  dec.comm().sum_in_place(sums);
+  const double dV = dec.grid().cell_volume();
+  return {sums[0] * dV, sums[1] * dV, sums[2] * dV, sums[3] * dV, sums[4] * dV};
+}
+
+}  // namespace fluctus::llns

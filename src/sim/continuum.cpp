@@ -1,0 +1,185 @@
+#include "fluctus/sim/continuum.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "fluctus/core/error.hpp"
+#include "fluctus/io/h5_file.hpp"
+
+namespace fluctus::sim {
+
+using namespace llns;
+
+Continuum::Continuum(const ComponentContext& ctx, const LlnsParams& params, const ContinuumInit& init)
+    : dec_(&ctx.decomposition),
+      log_(&ctx.log),
+      timers_(&ctx.timers),
+      phase_(ctx.timers.phase("continuum")),
+      solver_(std::make_unique<CollocatedRK3>(ctx.decomposition, params)),
+      init_(init),
+      U_(solver_->make_state()),
+      derived_(ctx.decomposition.make_field({"T", "vx", "vy", "vz"}, 0)) {
+  solver_->set_seed(ctx.rng.seed());
+  initialise_state(U_, *dec_, params.gas, init_, ctx.rng);
+}
+
+ComponentType Continuum::type() {
+  using core::ValueType;
+  ComponentType t;
+  t.name = "continuum";
+  t.doc = "fluctuating compressible Navier-Stokes (LLNS) solver";
+  t.declare = [](core::Schema& s) {
+    s.section("continuum", "fluctuating compressible Navier-Stokes solver (monatomic hard-sphere ideal gas)");
+    s.add({.path = "continuum.scheme", .type = ValueType::kString, .default_value = std::string("collocated"),
+           .choices = {"collocated"}, .units = "", .doc = "spatial discretisation (docs/theory.md §2)"});
+    s.add({.path = "continuum.density", .type = ValueType::kDouble, .default_value = 1.0, .min = 0.0,
+           .min_exclusive = true, .units = "mass/length^3", .doc = "initial (mean) mass density"});
+    s.add({.path = "continuum.temperature", .type = ValueType::kDouble, .default_value = 1.0, .min = 0.0,
+           .min_exclusive = true, .units = "energy (k_B = 1)", .doc = "initial (mean) temperature"});
+    s.add({.path = "continuum.velocity", .type = ValueType::kDouble3,
+           .default_value = std::array<double, 3>{0, 0, 0}, .units = "length/time", .doc = "initial mean velocity"});
+    s.add({.path = "continuum.mass", .type = ValueType::kDouble, .default_value = 1.0, .min = 0.0,
+           .min_exclusive = true, .units = "mass", .doc = "particle mass m of the gas"});
+    s.add({.path = "continuum.diameter", .type = ValueType::kDouble, .default_value = 1.0, .min = 0.0,
+           .min_exclusive = true, .units = "length", .doc = "hard-sphere diameter d (sets η(T), κ(T))"});
+    s.add({.path = "continuum.transport", .type = ValueType::kString, .default_value = std::string("hard_sphere"),
+           .choices = {"hard_sphere", "constant"}, .units = "",
+           .doc = "η(T), κ(T) from Chapman-Enskog for hard spheres, or the constants eta and kappa"});
+    s.add({.path = "continuum.eta", .type = ValueType::kDouble, .default_value = 0.0, .min = 0.0,
+           .units = "mass/(length time)", .doc = "shear viscosity when transport = \"constant\""});
+    s.add({.path = "continuum.kappa", .type = ValueType::kDouble, .default_value = 0.0, .min = 0.0,
+           .units = "1/(length time)", .doc = "thermal conductivity when transport = \"constant\" (k_B = 1)"});
+    s.add({.path = "continuum.zeta", .type = ValueType::kDouble, .default_value = 0.0, .min = 0.0,
+           .units = "mass/(length time)", .doc = "bulk viscosity (0 for the dilute gas)"});
+    s.add({.path = "continuum.noise", .type = ValueType::kBool, .default_value = true, .units = "",
+           .doc = "stochastic fluxes on (fluctuating) or off (deterministic Navier-Stokes)"});
+    s.add({.path = "continuum.rk3_weights", .type = ValueType::kString, .default_value = std::string("donev"),
+           .choices = {"donev", "balboa", "single"}, .units = "",
+           .doc = "noise stage weights: weakly second-order (Donev 2010), (-sqrt3, sqrt3, 0) (Balboa 2012), or one noise per step"});
+    s.add({.path = "continuum.initial", .type = ValueType::kString, .default_value = std::string("equilibrium"),
+           .choices = {"equilibrium", "uniform", "sound_wave", "shear_wave"}, .units = "",
+           .doc = "initial state: equilibrium fluctuations, uniform, or a plane wave"});
+    s.add({.path = "continuum.wave_amplitude", .type = ValueType::kDouble, .default_value = 1e-3, .min = 0.0,
+           .units = "1", .doc = "relative amplitude of the initial wave"});
+    s.add({.path = "continuum.wave_mode", .type = ValueType::kInt3, .default_value = std::array<std::int64_t, 3>{1, 0, 0},
+           .units = "1", .doc = "mode numbers of the initial wave (k = 2π mode / L)"});
+    s.add({.path = "continuum.cfl", .type = ValueType::kDouble, .default_value = 0.5, .min = 0.0, .max = 1.0,
+           .min_exclusive = true, .units = "1",
+           .doc = "with run.dt = 0: dt = cfl × the stable step of the initial state; also the warning threshold"});
+  };
+  t.make = [](const ComponentContext& ctx) -> std::unique_ptr<Component> {
+    const core::Config& c = ctx.config;
+    LlnsParams p;
+    p.gas.mass = c.get_double("continuum.mass");
+    p.gas.diameter = c.get_double("continuum.diameter");
+    p.gas.hard_sphere = c.get_string("continuum.transport") == "hard_sphere";
+    p.gas.eta0 = c.get_double("continuum.eta");
+    p.gas.kappa0 = c.get_double("continuum.kappa");
+    p.gas.zeta = c.get_double("continuum.zeta");
+    p.noise = c.get_bool("continuum.noise");
+    const std::string w = c.get_string("continuum.rk3_weights");
+    p.weights = w == "donev" ? RK3Weights::donev() : w == "balboa" ? RK3Weights::balboa() : RK3Weights::single_noise();
+    ContinuumInit init;
+    init.rho0 = c.get_double("continuum.density");
+    init.T0 = c.get_double("continuum.temperature");
+    init.velocity = c.get_double3("continuum.velocity");
+    init.kind = c.get_string("continuum.initial");
+    init.amplitude = c.get_double("continuum.wave_amplitude");
+    init.mode = c.get_int3("continuum.wave_mode");
+    init.cfl = c.get_double("continuum.cfl");
+    if (!p.gas.hard_sphere && (p.gas.eta0 <= 0 || p.gas.kappa0 <= 0) && p.noise)
+      c.fail("continuum.transport", "\"constant\" needs continuum.eta > 0 and continuum.kappa > 0 with noise on");
+    try {
+      return std::make_unique<Continuum>(ctx, p, init);
+    } catch (const Error& e) {
+      if (e.kind() == ErrorKind::kConfig) c.fail("continuum.scheme", e.message());
+      throw;
+    }
+  };
+  return t;
+}
+
+std::optional<double> Continuum::suggested_dt() const { return solver_->stable_dt(U_, init_.cfl); }
+
+void Continuum::advance(std::int64_t step, double /*time*/, double dt) {
+  auto t = core::Timers::Scope(*timers_, phase_);
+  if (!warned_) {
+    warned_ = true;
+    const double limit = solver_->stable_dt(U_, 1.0);
+    if (dt > limit)
+      log_->warn("run.dt = " + std::to_string(dt) + " exceeds the advective/diffusive stability limit " +
+                 std::to_string(limit) + " of the initial state (continuum)");
+  }
+  solver_->advance(U_, dt, step);
+}
+
+void Continuum::observables(std::vector<std::pair<std::string, double>>& out) const {
+  const auto tot = conserved_totals(U_, *dec_);
+  out.emplace_back("continuum.mass", tot[0]);
+  out.emplace_back("continuum.momentum_x", tot[1]);
+  out.emplace_back("continuum.momentum_y", tot[2]);
+  out.emplace_back("continuum.momentum_z", tot[3]);
+  out.emplace_back("continuum.energy", tot[4]);
+}
+
+std::vector<OutputField> Continuum::output_fields() const {
+  const core::Box& box = dec_->local_box();
+  const IdealGas& gas = solver_->params().gas;
+  for (int k = 0; k < box.n[2]; ++k)
+    for (int j = 0; j < box.n[1]; ++j)
+      for (int i = 0; i < box.n[0]; ++i) {
+        const double r = U_(kRho, i, j, k);
+        const double v[3] = {U_(kJx, i, j, k) / r, U_(kJy, i, j, k) / r, U_(kJz, i, j, k) / r};
+        derived_(0, i, j, k) = (U_(kEnergy, i, j, k) / r - 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])) / gas.cv();
+        for (int a = 0; a < 3; ++a) derived_(1 + a, i, j, k) = v[a];
+      }
+  using namespace core::dimension;
+  return {{"rho", &U_, kRho, kMassDensity},      {"jx", &U_, kJx, kMomentumDensity},
+          {"jy", &U_, kJy, kMomentumDensity},    {"jz", &U_, kJz, kMomentumDensity},
+          {"E", &U_, kEnergy, kEnergyDensity},   {"T", &derived_, 0, kTemperature},
+          {"vx", &derived_, 1, kVelocity},       {"vy", &derived_, 2, kVelocity},
+          {"vz", &derived_, 3, kVelocity}};
+}
+
+void Continuum::save(io::H5File& file, const std::string& group) const {
+  file.create_group(group);
+  static constexpr const char* kNames[5] = {"rho", "jx", "jy", "jz", "E"};
+  for (int c = 0; c < 5; ++c) file.write_field(group + "/" + kNames[c], U_, c, *dec_);
+  file.write_attribute(group, "warned", std::int64_t{warned_ ? 1 : 0});
+}
+
+void Continuum::restore(const io::H5File& file, const std::string& group) {
+  static constexpr const char* kNames[5] = {"rho", "jx", "jy", "jz", "E"};
+  for (int c = 0; c < 5; ++c) file.read_field(group + "/" + kNames[c], U_, c, *dec_);
+  warned_ = file.read_attribute_int(group, "warned") != 0;
+}
+
+std::optional<Fault> Continuum::check(std::int64_t step) const {
+  const core::Box& box = dec_->local_box();
+  const IdealGas& gas = solver_->params().gas;
+  for (int k = 0; k < box.n[2]; ++k)
+    for (int j = 0; j < box.n[1]; ++j)
+      for (int i = 0; i < box.n[0]; ++i) {
+        const double r = U_(kRho, i, j, k);
+        double e = U_(kEnergy, i, j, k);
+        bool finite = std::isfinite(r) && std::isfinite(e);
+        for (int a = 1; a <= 3; ++a) finite = finite && std::isfinite(U_(a, i, j, k));
+        const double j2 = U_(kJx, i, j, k) * U_(kJx, i, j, k) + U_(kJy, i, j, k) * U_(kJy, i, j, k) +
+                          U_(kJz, i, j, k) * U_(kJz, i, j, k);
+        const double T = finite && r > 0 ? (e / r - 0.5 * j2 / (r * r)) / gas.cv() : 0;
+        std::string what;
+        if (!finite)
+          what = "state is not finite (NaN or inf)";
+        else if (r <= 0)
+          what = "negative density " + std::to_string(r);
+        else if (T <= 0)
+          what = "negative temperature " + std::to_string(T);
+        if (what.empty()) continue;
+        std::ostringstream w;
+        w << "step " << step << ", cell (" << box.lo[0] + i << ", " << box.lo[1] + j << ", " << box.lo[2] + k << ")";
+        return Fault{w.str(), "continuum: " + what};
+      }
+  return std::nullopt;
+}
+
+}  // namespace fluctus::sim
