@@ -165,7 +165,7 @@ TEST(Simulation, DeckErrorsNameTheKey) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::kConfig);
-    EXPECT_EQ(std::string(e.what()), "test.toml: the deck names no component to run (add one of the sections: noise_probe)");
+    EXPECT_EQ(std::string(e.what()), "test.toml: the deck names no component to run (add one of the sections: noise_probe, continuum)");
   }
   try {
     make("[run]\nsteps = 1\ndt = 1.0\n[grid]\ncells = [8, 8, 1]\nlength = [1.0, 1.0, 1.0]\nranks = [3, 1, 1]\n"
@@ -205,13 +205,20 @@ TEST(NoiseProbe, VarianceMatchesTheExactValue) {
   EXPECT_GT(std::abs(m - 1.1 * 1.1 * exact), 4 * sigma);
 }
 
-TEST(Schema, EveryKeyIsInTheInputReference) {
+TEST(Schema, ReferenceIsUpToDate) {
   std::ifstream in(std::string(FLUCTUS_SOURCE_DIR) + "/docs/input-reference.md");
   ASSERT_TRUE(in) << "docs/input-reference.md missing";
-  std::stringstream text;
-  text << in.rdbuf();
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  const std::string generated = sim::schema_markdown(sim::full_schema(sim::builtin_registry()));
+  const std::string begin = "<!-- BEGIN GENERATED: fluctus keys -->\n";
+  const auto b = text.find(begin), e = text.find("<!-- END GENERATED -->");
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  ASSERT_LT(b, e);
+  EXPECT_EQ(text.substr(b + begin.size(), e - b - begin.size()), generated)
+      << "docs/input-reference.md is out of date: run `ninja -C build/release reference`";
   const core::Schema schema = sim::full_schema(sim::builtin_registry());
-  for (const auto& k : schema.keys())
-    EXPECT_NE(text.str().find("`" + k.path + "`"), std::string::npos)
-        << k.path << " is not documented in docs/input-reference.md (regenerate with `fluctus keys`)";
+  for (const auto& k : schema.keys()) EXPECT_NE(text.find("`" + k.path + "`"), std::string::npos) << k.path;
 }

@@ -1,0 +1,15 @@
+# cmake -P script: replaces the generated block of docs/input-reference.md with
+# the output of `fluctus keys`. Run through the `reference` build target.
+execute_process(COMMAND "${FLUCTUS}" keys OUTPUT_VARIABLE keys RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "fluctus keys failed")
+endif()
+file(READ "${DOC}" text)
+string(FIND "${text}" "<!-- BEGIN GENERATED: fluctus keys -->" begin)
+string(FIND "${text}" "<!-- END GENERATED -->" end)
+if(begin EQUAL -1 OR end EQUAL -1)
+  message(FATAL_ERROR "${DOC} lacks the generated-block markers")
+endif()
+string(SUBSTRING "${text}" 0 ${begin} head)
+string(SUBSTRING "${text}" ${end} -1 tail)
+file(WRITE "${DOC}" "${head}<!-- BEGIN GENERATED: fluctus keys -->\n${keys}${tail}")
