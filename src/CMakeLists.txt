@@ -54,9 +54,9 @@ if(FLUCTUS_ENABLE_MPI)
   # The C API only: keep mpi.h from pulling in the deprecated C++ bindings.
   target_compile_definitions(fluctus PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()
-# The random-number kernels are the continuum's hot loop: let them be built
-# with the widest vector ISA the machine has (integer-exact, so results never
-# depend on which clone runs).
+# The random-number kernels are the continuum's hot loop: -O3 for the batched
+# Philox and ziggurat passes, and no FMA contraction, so the doubles they
+# produce are the same on every machine and build.
 set_source_files_properties(core/rng.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
 
 install(TARGETS fluctus EXPORT fluctusTargets

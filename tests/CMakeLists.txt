@@ -35,6 +35,7 @@ function(fluctus_add_test name)
 endfunction()
 
 add_subdirectory(unit)
+add_subdirectory(regression)
 if(FLUCTUS_ENABLE_MPI)
   add_subdirectory(mpi)
 endif()

@@ -29,7 +29,7 @@ enum class RngPurpose : std::uint16_t {
 /// of one stream (< 2^31). The same arguments give the same number on any rank
 /// count, any machine and after a restart.
 ///
-/// Uniforms are in the open interval (0, 1) with 53 random bits; normals come
+/// Uniforms are in the open interval (0, 1) with 52 random bits; normals come
 /// from a 128-layer ziggurat on 64 random bits, with rare rejections redrawn
 /// from a separate counter range, so normal(.., index) is still a pure function.
 /// A uniform and a normal with the same arguments share bits: use one kind per stream.

@@ -1,0 +1,1 @@
+# Physics observables against theory, with statistical error bars.
