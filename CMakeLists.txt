@@ -35,6 +35,7 @@ elseif(NOT FLUCTUS_ENABLE_MPI AND HDF5_IS_PARALLEL)
 endif()
 find_package(tomlplusplus 3 REQUIRED)
 find_package(Random123 REQUIRED)
+find_package(FFTW REQUIRED)
 set_package_properties(HDF5 PROPERTIES TYPE REQUIRED PURPOSE "field, diagnostics and checkpoint files")
 set_package_properties(tomlplusplus PROPERTIES TYPE REQUIRED PURPOSE "input decks")
 
@@ -71,6 +72,7 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/fluctusConfigVersi
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/fluctusConfig.cmake"
               "${CMAKE_CURRENT_BINARY_DIR}/fluctusConfigVersion.cmake"
               cmake/FindRandom123.cmake
+              cmake/FindFFTW.cmake
         DESTINATION "${FLUCTUS_INSTALL_CMAKEDIR}")
 install(DIRECTORY examples/ DESTINATION "${CMAKE_INSTALL_DATADIR}/fluctus/examples"
         FILES_MATCHING PATTERN "*.toml")

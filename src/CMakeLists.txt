@@ -49,8 +49,10 @@ target_include_directories(fluctus PUBLIC
 target_link_libraries(fluctus
   PUBLIC hdf5::hdf5 tomlplusplus::tomlplusplus
   PRIVATE Random123::Random123 fluctus_warnings fluctus_sanitizers)
+target_link_libraries(fluctus PRIVATE FFTW::fftw3)
 if(FLUCTUS_ENABLE_MPI)
   target_link_libraries(fluctus PUBLIC MPI::MPI_C)
+  target_link_libraries(fluctus PRIVATE FFTW::fftw3_mpi)
   # The C API only: keep mpi.h from pulling in the deprecated C++ bindings.
   target_compile_definitions(fluctus PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()
