@@ -18,6 +18,9 @@ configure_file("${PROJECT_SOURCE_DIR}/include/fluctus/core/version.hpp.in"
                "${PROJECT_BINARY_DIR}/include/fluctus/core/version.hpp" @ONLY)
 
 add_library(fluctus
+  analysis/discrete_theory.cpp
+  analysis/landau_placzek.cpp
+  analysis/linear_stochastic_rk3.cpp
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
@@ -49,6 +52,7 @@ target_include_directories(fluctus PUBLIC
 target_link_libraries(fluctus
   PUBLIC hdf5::hdf5 tomlplusplus::tomlplusplus
   PRIVATE Random123::Random123 fluctus_warnings fluctus_sanitizers)
+target_link_libraries(fluctus PUBLIC Eigen3::Eigen)  # the analysis headers use Eigen types
 target_link_libraries(fluctus PRIVATE FFTW::fftw3)
 if(FLUCTUS_ENABLE_MPI)
   target_link_libraries(fluctus PUBLIC MPI::MPI_C)
