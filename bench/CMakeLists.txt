@@ -8,3 +8,11 @@ find_package(GSL REQUIRED)
 add_executable(bench_rng bench_rng.cpp)
 target_link_libraries(bench_rng PRIVATE fluctus::fluctus benchmark::benchmark GSL::gsl
                                         Random123::Random123 fluctus_warnings)
+
+# Halo exchange of a 64³ field: `mpirun -n 2 bench/bench_halo`.
+add_executable(bench_halo bench_halo.cpp)
+target_link_libraries(bench_halo PRIVATE fluctus::fluctus benchmark::benchmark fluctus_warnings)
+
+# Collocated LLNS cell-updates per second with the breakdown: `mpirun -n 2 bench/bench_llns`.
+add_executable(bench_llns bench_llns.cpp)
+target_link_libraries(bench_llns PRIVATE fluctus::fluctus benchmark::benchmark fluctus_warnings)

@@ -55,7 +55,10 @@ std::string comment_safe(std::string s) {
 
 std::string dims_text(const std::vector<std::uint64_t>& d, std::uint64_t add) {
   std::string t;
-  for (std::size_t i = 0; i < d.size(); ++i) t += (i ? " " : "") + std::to_string(d[i] + add);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (i) t += ' ';
+    t += std::to_string(d[i] + add);
+  }
   return t;
 }
 

@@ -140,8 +140,12 @@ std::string schema_markdown(const core::Schema& schema) {
     o << "| key | type | default | units | allowed | meaning |\n|---|---|---|---|---|---|\n";
     for (const KeySpec& k : schema.keys()) {
       if (k.path.compare(0, section.size() + 1, section + ".") != 0) continue;
-      o << "| `" << k.path << "` | " << type_text(k.type) << " | "
-        << (k.required() ? "**required**" : "`" + value_text(*k.default_value) + "`") << " | "
+      o << "| `" << k.path << "` | " << type_text(k.type) << " | ";
+      if (k.required())
+        o << "**required**";
+      else
+        o << '`' << value_text(*k.default_value) << '`';
+      o << " | "
         << (k.units.empty() ? "" : k.units) << " | " << k.expectation() << " | " << k.doc << " |\n";
     }
     o << '\n';

@@ -1,0 +1,71 @@
+// Cell-updates per second of the collocated LLNS solver (one full RK3 step of
+// one cell = one update) in a 3D periodic equilibrium box with noise on, with
+// the breakdown into random numbers, fluxes and halo exchange. Run on 1 or 2
+// ranks: `mpirun -n 2 bench/bench_llns`. Fixed iteration counts keep the ranks
+// in step; rank 0 reports.
+#include <benchmark/benchmark.h>
+
+#include "fluctus/core/comm.hpp"
+#include "fluctus/core/decomposition.hpp"
+#include "fluctus/llns/collocated_rk3.hpp"
+#include "fluctus/llns/initial_state.hpp"
+
+namespace {
+
+void BM_CollocatedStep(benchmark::State& state) {
+  using namespace fluctus;
+  const int n = static_cast<int>(state.range(0));
+  const bool noise = state.range(1) != 0;
+  const double L = 10.0 * n;  // ΔV = 1000: a few percent fluctuations
+  core::Decomposition dec(core::Grid({n, n, n}, {L, L, L}), core::Comm::world(), {true, true, true});
+  llns::LlnsParams p;
+  p.noise = noise;
+  llns::CollocatedRK3 solver(dec, p);
+  solver.set_seed(1);
+  core::Field U = solver.make_state();
+  const core::Rng rng(1);
+  llns::initialise_state(U, dec, p.gas, llns::ContinuumInit{}, rng);
+  const double dt = solver.stable_dt(U, 0.5);
+  std::int64_t step = 0;
+  solver.advance(U, dt, step++);  // warm-up: first-touch of every buffer
+  const auto before = solver.phase_seconds();
+  for (auto _ : state) solver.advance(U, dt, step++);
+  const auto after = solver.phase_seconds();
+  const double cells = double(dec.local_box().count());
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * cells));
+  state.counters["ranks"] = dec.size();
+  state.counters["Mupd_per_s_per_rank"] =
+      benchmark::Counter(cells * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  const double it = double(state.iterations());
+  state.counters["rng_ms"] = (after[0] - before[0]) / it * 1e3;
+  state.counters["flux_ms"] = (after[1] - before[1]) / it * 1e3;
+  state.counters["halo_ms"] = (after[2] - before[2]) / it * 1e3;
+}
+BENCHMARK(BM_CollocatedStep)
+    ->ArgsProduct({{32, 64}, {1, 0}})
+    ->ArgNames({"n", "noise"})
+    ->Iterations(20)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Ranks other than 0 run the same benchmarks and report nothing.
+class SilentReporter : public benchmark::BenchmarkReporter {
+ public:
+  bool ReportContext(const Context&) override { return true; }
+  void ReportRuns(const std::vector<Run>&) override {}
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fluctus::core::MpiSession mpi(&argc, &argv);
+  benchmark::Initialize(&argc, argv);
+  if (fluctus::core::Comm::world().rank() != 0) {
+    SilentReporter silent;
+    benchmark::RunSpecifiedBenchmarks(&silent);
+  } else {
+    benchmark::RunSpecifiedBenchmarks();
+  }
+  benchmark::Shutdown();
+  return 0;
+}
