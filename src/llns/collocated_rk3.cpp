@@ -44,6 +44,9 @@ CollocatedRK3::CollocatedRK3(const core::Decomposition& dec, const LlnsParams& p
                       "xyz"[d] + " is not periodic");
   }
   dV_ = g.cell_volume();
+  for (int d = 0; d < 3; ++d)
+    if (active_[d]) act_[dim_++] = d;
+  if (dim_ == 0) throw Error(ErrorKind::kConfig, "continuum", "the grid has no active direction (every cell count is 1)");
   prim_ = dec.make_field({"vx", "vy", "vz", "T", "P", "eta", "kappa"}, kGhost);
   stage_ = make_state();
   dU_ = dec.make_field({"rho", "jx", "jy", "jz", "E"}, 0);
@@ -135,99 +138,95 @@ void CollocatedRK3::primitives(const core::Field& U) {
     T[c] = t;
     P[c] = r * t * inv_m;
   }
-  for (std::size_t c = 0; c < n; ++c) {
-    eta[c] = gas.eta(T[c]);
-    kap[c] = gas.kappa(T[c]);
+  if (gas.hard_sphere) {
+    // Both ∝ √T: one square root per cell.
+    const double ce = gas.eta(1.0), ck = gas.kappa(1.0);
+    for (std::size_t c = 0; c < n; ++c) {
+      const double r = std::sqrt(std::max(T[c], 0.0));
+      eta[c] = ce * r;
+      kap[c] = ck * r;
+    }
+  } else {
+    std::fill_n(eta, n, gas.eta0);
+    std::fill_n(kap, n, gas.kappa0);
   }
 }
 
 // The node part of the stress (docs/theory.md §2): T_ba = η_n [G_a v_b − (2/3) δ_ab G·v]
 // + ζ δ_ab G·v, plus the node noise on the diagonal. Nodes are the low corners
-// of the cells, one more than the cells along every active direction.
-void CollocatedRK3::node_stress(double amp_scale, double w) {
+// of the cells, one more than the cells along every active direction. D is the
+// number of active directions (compile time, so the stencil loops unroll and
+// the x loop vectorises); act_ lists them.
+template <int D>
+void CollocatedRK3::node_stress_d(double amp_scale, double w) {
+  constexpr int kCells = 1 << D;
   const auto& L = node_.layout();
-  std::array<std::ptrdiff_t, 3> s{};
-  int ncell = 1;
-  for (int d = 0; d < 3; ++d) {
-    s[d] = active_[d] ? prim_.stride(d) : 0;
-    if (active_[d]) ncell *= 2;
-  }
-  // The cells around a node: offsets {0, −s_x} × {0, −s_y} × {0, −s_z} over active directions.
-  std::array<std::ptrdiff_t, 8> off{};
-  std::array<std::array<int, 3>, 8> side{};  // +1 if the cell is on the high side along d
-  for (int m = 0; m < ncell; ++m) {
-    int bit = 0;
-    std::ptrdiff_t o = 0;
-    for (int d = 0; d < 3; ++d) {
-      side[m][d] = 0;
-      if (!active_[d]) continue;
-      const int hi = (m >> bit++) & 1;
-      side[m][d] = hi ? 1 : -1;
-      if (!hi) o -= s[d];
+  // The cells around a node: offsets {0, −s} along each active direction; sgn
+  // is +1 on the high side, −1 on the low side.
+  std::array<std::ptrdiff_t, kCells> off{};
+  std::array<std::array<double, D>, kCells> sgn{};
+  for (int m = 0; m < kCells; ++m)
+    for (int p = 0; p < D; ++p) {
+      const bool hi = (m >> p) & 1;
+      sgn[m][p] = hi ? 1.0 : -1.0;
+      if (!hi) off[m] -= prim_.stride(act_[p]);
     }
-    off[m] = o;
-  }
-  const double inv_n = 1.0 / ncell, half_pairs = 2.0 / ncell;  // 1/2^(D-1): pairs per gradient
-  const double zeta = params_.gas.zeta;
-  const bool noisy = params_.noise;
-  const double amp0 = amp_scale / std::sqrt(dV_);
-  const double* v[3] = {prim_.component(kVx), prim_.component(kVy), prim_.component(kVz)};
+  std::array<double, D> gscale{};
+  for (int p = 0; p < D; ++p) gscale[p] = 2.0 / kCells / dx_[act_[p]];  // 1/(2^(D−1) Δx)
+  const double inv_n = 1.0 / kCells, zeta = params_.gas.zeta;
+  const bool noisy = params_.noise, two = params_.weights.two_noises;
+  const double amp0 = amp_scale / std::sqrt(dV_), wb = two ? w : 0.0;
+  const double* v[D];
+  for (int q = 0; q < D; ++q) v[q] = prim_.component(kVx + act_[q]);
   const double* T = prim_.component(kT);
   const double* eta = prim_.component(kEta);
   const double* pa = node_noise_a_.component(0);
-  const double* pb = node_noise_b_.component(0);
-  const bool two = params_.weights.two_noises;
-  std::array<double*, 9> out{};
-  for (int c = 0; c < 9; ++c) out[c] = node_.component(c);
+  const double* pb = two ? node_noise_b_.component(0) : pa;
+  double* out[D][D];
+  for (int p = 0; p < D; ++p)
+    for (int q = 0; q < D; ++q) out[p][q] = node_.component(act_[p] * 3 + act_[q]);
   for (int k = 0; k < L.extent(2); ++k)
-    for (int j = 0; j < L.extent(1); ++j)
+    for (int j = 0; j < L.extent(1); ++j) {
+      const std::ptrdiff_t c_row = prim_.index(0, j, k), n_row = node_.index(0, j, k);
       for (int i = 0; i < L.extent(0); ++i) {
-        const std::ptrdiff_t c0 = prim_.index(i, j, k), n0 = node_.index(i, j, k);
+        const std::ptrdiff_t c0 = c_row + i, n0 = n_row + i;
         double eta_n = 0, T_n = 0;
-        double G[3][3] = {};  // G[b][a] = ∂_b v_a
-        for (int m = 0; m < ncell; ++m) {
+        double G[D][D] = {};  // G[p][q] = ∂_{act p} v_{act q}
+        for (int m = 0; m < kCells; ++m) {
           const std::ptrdiff_t c = c0 + off[m];
           eta_n += eta[c];
           T_n += T[c];
-          for (int b = 0; b < 3; ++b) {
-            if (!side[m][b]) continue;
-            for (int a = 0; a < 3; ++a) G[b][a] += side[m][b] * v[a][c];
-          }
+          for (int p = 0; p < D; ++p)
+            for (int q = 0; q < D; ++q) G[p][q] += sgn[m][p] * v[q][c];
         }
         eta_n *= inv_n;
         T_n *= inv_n;
         double div = 0;
-        for (int b = 0; b < 3; ++b)
-          if (active_[b]) {
-            for (int a = 0; a < 3; ++a) G[b][a] *= half_pairs / dx_[b];
-            div += G[b][b];
-          }
-        double phi = 0;
-        if (noisy) {
-          const double W = pa[n0] + (two ? w * pb[n0] : 0.0);
-          phi = amp0 * std::sqrt(2.0 * (eta_n / 3.0 + zeta) * T_n) * W;
+        for (int p = 0; p < D; ++p) {
+          for (int q = 0; q < D; ++q) G[p][q] *= gscale[p];
+          div += G[p][p];
         }
-        for (int b = 0; b < 3; ++b)
-          for (int a = 0; a < 3; ++a) {
-            double t = 0;
-            if (active_[a] && active_[b]) {
-              t = eta_n * G[a][b];
-              if (a == b) t += (zeta - 2.0 / 3.0 * eta_n) * div + phi;
-            }
-            out[b * 3 + a][n0] = t;
-          }
+        const double phi =
+            noisy ? amp0 * std::sqrt(2.0 * (eta_n / 3.0 + zeta) * T_n) * (pa[n0] + wb * pb[n0]) : 0.0;
+        // T_{b a} (flux of j_a through b-faces) = η G[a][b] + diagonal terms.
+        for (int p = 0; p < D; ++p)
+          for (int q = 0; q < D; ++q)
+            out[p][q][n0] = eta_n * G[q][p] + (p == q ? (zeta - 2.0 / 3.0 * eta_n) * div + phi : 0.0);
       }
+    }
 }
 
 // Fluxes through every d-face of the owned cells (n_d + 1 faces along d).
-void CollocatedRK3::face_fluxes(int d, const core::Field& U, double amp_scale, double w) {
+template <int D>
+void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale, double w) {
+  constexpr int kNodes = 1 << (D - 1);
   core::Field& F = flux_[d];
   const auto& L = F.layout();
   const std::ptrdiff_t sd = U.stride(d);
   const double inv_dx = 1.0 / dx_[d];
   const double gm1 = IdealGas::kGamma - 1.0;
   const bool noisy = params_.noise, two = params_.weights.two_noises;
-  const double amp0 = amp_scale / std::sqrt(dV_);
+  const double amp0 = amp_scale / std::sqrt(dV_), wb = two ? w : 0.0;
   const double* u[5] = {U.component(0), U.component(1), U.component(2), U.component(3), U.component(4)};
   const double* v[3] = {prim_.component(kVx), prim_.component(kVy), prim_.component(kVz)};
   const double* T = prim_.component(kT);
@@ -235,23 +234,27 @@ void CollocatedRK3::face_fluxes(int d, const core::Field& U, double amp_scale, d
   const double* kap = prim_.component(kKappa);
   double* out[5] = {F.component(0), F.component(1), F.component(2), F.component(3), F.component(4)};
   const core::Field& na = noise_a_[d];
-  const core::Field& nb = noise_b_[d];
+  const core::Field& nb = two ? noise_b_[d] : noise_a_[d];
+  const double* wa[4] = {na.component(0), na.component(1), na.component(2), na.component(3)};
+  const double* wbp[4] = {nb.component(0), nb.component(1), nb.component(2), nb.component(3)};
   // Nodes of a d-face: node (i, j, k) and its neighbours along the other active directions.
-  std::array<std::ptrdiff_t, 4> noff{};
-  int nnode = 1;
-  noff[0] = 0;
-  for (int e = 0; e < 3; ++e) {
-    if (e == d || !active_[e]) continue;
-    for (int m = 0; m < nnode; ++m) noff[nnode + m] = noff[m] + node_.stride(e);
-    nnode *= 2;
+  std::array<std::ptrdiff_t, kNodes> noff{};
+  if constexpr (D > 1) {
+    int nn = 1;
+    for (int p = 0; p < D; ++p) {
+      const int e = act_[p];
+      if (e == d) continue;
+      for (int m = 0; m < nn && nn + m < kNodes; ++m) noff[nn + m] = noff[m] + node_.stride(e);
+      nn *= 2;
+    }
   }
-  const double inv_nn = 1.0 / nnode;
+  const double inv_nn = 1.0 / kNodes;
   const double* Tn[3] = {node_.component(d * 3 + 0), node_.component(d * 3 + 1), node_.component(d * 3 + 2)};
   for (int k = 0; k < L.extent(2); ++k)
-    for (int j = 0; j < L.extent(1); ++j)
+    for (int j = 0; j < L.extent(1); ++j) {
+      const std::ptrdiff_t c_row = U.index(0, j, k), f_row = F.index(0, j, k), n_row = node_.index(0, j, k);
       for (int i = 0; i < L.extent(0); ++i) {
-        const std::ptrdiff_t cp = U.index(i, j, k), cm = cp - sd, f = F.index(i, j, k);
-        const std::ptrdiff_t nd = node_.index(i, j, k);
+        const std::ptrdiff_t cp = c_row + i, cm = cp - sd, f = f_row + i, nd = n_row + i;
         // Hyperbolic flux of the fourth-order interpolated state.
         double uf[5];
         for (int c = 0; c < 5; ++c)
@@ -260,40 +263,46 @@ void CollocatedRK3::face_fluxes(int d, const core::Field& U, double amp_scale, d
         const double vf[3] = {uf[1] * ir, uf[2] * ir, uf[3] * ir};
         const double Pf = gm1 * (uf[4] - 0.5 * uf[0] * (vf[0] * vf[0] + vf[1] * vf[1] + vf[2] * vf[2]));
         const double vn = vf[d];
-        double flux[5] = {uf[1 + d], uf[1] * vn, uf[2] * vn, uf[3] * vn, (uf[4] + Pf) * vn};
-        flux[1 + d] += Pf;
         // Dissipative and stochastic fluxes τ (entering with a minus sign).
         const double eta_f = 0.5 * (eta[cm] + eta[cp]), kap_f = 0.5 * (kap[cm] + kap[cp]);
         const double T_f = 0.5 * (T[cm] + T[cp]);
-        double tau[3], q = kap_f * (T[cp] - T[cm]) * inv_dx;
+        double q = kap_f * (T[cp] - T[cm]) * inv_dx;
+        double tau[3];
         for (int a = 0; a < 3; ++a) {
           double node_part = 0;
-          for (int m = 0; m < nnode; ++m) node_part += Tn[a][nd + noff[m]];
+          for (int m = 0; m < kNodes; ++m) node_part += Tn[a][nd + noff[m]];
           tau[a] = eta_f * (v[a][cp] - v[a][cm]) * inv_dx + node_part * inv_nn;
         }
         if (noisy) {
           const double am = amp0 * std::sqrt(2.0 * eta_f * T_f), aq = amp0 * std::sqrt(2.0 * kap_f) * T_f;
-          for (int a = 0; a < 3; ++a)
-            tau[a] += am * (na.component(a)[f] + (two ? w * nb.component(a)[f] : 0.0));
-          q += aq * (na.component(3)[f] + (two ? w * nb.component(3)[f] : 0.0));
+          for (int a = 0; a < 3; ++a) tau[a] += am * (wa[a][f] + wb * wbp[a][f]);
+          q += aq * (wa[3][f] + wb * wbp[3][f]);
         }
         double work = 0;
         for (int a = 0; a < 3; ++a) work += tau[a] * 0.5 * (v[a][cm] + v[a][cp]);
-        out[0][f] = flux[0];
-        for (int a = 0; a < 3; ++a) out[1 + a][f] = flux[1 + a] - tau[a];
-        out[4][f] = flux[4] - q - work;
+        out[0][f] = uf[1 + d];
+        for (int a = 0; a < 3; ++a) out[1 + a][f] = uf[1 + a] * vn + (a == d ? Pf : 0.0) - tau[a];
+        out[4][f] = (uf[4] + Pf) * vn - q - work;
       }
+    }
 }
 
 void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double register_weight) {
   primitives(U);
   const double amp_scale = params_.noise_scale / std::sqrt(dt);
-  node_stress(amp_scale, w);
+  switch (dim_) {
+    case 1: node_stress_d<1>(amp_scale, w); break;
+    case 2: node_stress_d<2>(amp_scale, w); break;
+    case 3: node_stress_d<3>(amp_scale, w); break;
+    default: break;
+  }
   const core::Box& box = dec_->local_box();
   for (int c = 0; c < 5; ++c) std::fill_n(dU_.component(c), dU_.layout().volume(), 0.0);
   for (int d = 0; d < 3; ++d) {
     if (!active_[d]) continue;
-    face_fluxes(d, U, amp_scale, w);
+    if (dim_ == 1) face_fluxes_d<1>(d, U, amp_scale, w);
+    if (dim_ == 2) face_fluxes_d<2>(d, U, amp_scale, w);
+    if (dim_ == 3) face_fluxes_d<3>(d, U, amp_scale, w);
     const core::Field& F = flux_[d];
     const std::ptrdiff_t sf = F.stride(d);
     const double inv_dx = 1.0 / dx_[d];

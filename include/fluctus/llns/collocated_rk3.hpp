@@ -93,13 +93,17 @@ class CollocatedRK3 {
   void draw_noise(std::int64_t step);
   void primitives(const core::Field& U);
   void rhs(const core::Field& U, double dt, double w, double register_weight);
-  void node_stress(double noise_amp_scale, double w);
-  void face_fluxes(int d, const core::Field& U, double noise_amp_scale, double w);
+  template <int D>
+  void node_stress_d(double noise_amp_scale, double w);
+  template <int D>
+  void face_fluxes_d(int d, const core::Field& U, double noise_amp_scale, double w);
 
   const core::Decomposition* dec_;
   LlnsParams params_;
   core::Rng rng_;
   std::array<bool, 3> active_{};
+  std::array<int, 3> act_{};  ///< the active directions, in order
+  int dim_ = 0;               ///< how many
   std::array<double, 3> dx_{};
   double dV_ = 1;
   core::Field prim_;   ///< v_x, v_y, v_z, T, P, η, κ on cells (ghost 2)
