@@ -21,6 +21,8 @@ add_library(fluctus
   analysis/discrete_theory.cpp
   analysis/landau_placzek.cpp
   analysis/linear_stochastic_rk3.cpp
+  analysis/structure_factor.cpp
+  analysis/dynamic_structure_factor.cpp
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
