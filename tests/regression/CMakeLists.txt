@@ -1,2 +1,3 @@
 # Physics observables against theory, with statistical error bars.
 fluctus_add_test(test_llns_deterministic SOURCES test_llns_deterministic.cpp LABELS regression)
+fluctus_add_test(test_llns_conservation SOURCES test_llns_conservation.cpp LABELS regression)
