@@ -262,6 +262,15 @@ struct StructureFactor::Impl {
   const std::vector<std::complex<double>>& phase_for(int mask);
   void accumulate();
   void close_batch();
+  // Stored modes of rank p and the canonical index of its first: rows of
+  // transform dimension 0, or, in 1D, the whole half spectrum on rank 0.
+  [[nodiscard]] std::int64_t modes_of_rank(int p) const {
+    const std::int64_t n = slab_rows[sz(p)];
+    return geo.r == 1 ? (n > 0 ? geo.c[0] : 0) : n * geo.row_modes();
+  }
+  [[nodiscard]] std::int64_t offset_of_rank(int p) const {
+    return geo.r == 1 || slab_rows[sz(p)] == 0 ? 0 : slab_start[sz(p)] * geo.row_modes();
+  }
   [[nodiscard]] std::array<int, 3> local_mode(std::size_t q) const {
     return geo.mode(mode_offset + static_cast<std::int64_t>(q));
   }
@@ -360,8 +369,8 @@ void StructureFactor::Impl::setup_slabs() {
   rows = slab_rows[sz(rank)];
   row0 = rows > 0 ? slab_start[sz(rank)] : 0;
   runs_fft = mpi_fft || rows > 0;
-  nmodes = sz(rows * geo.row_modes());
-  mode_offset = row0 * geo.row_modes();
+  nmodes = sz(modes_of_rank(rank));
+  mode_offset = offset_of_rank(rank);
   if (!mpi_fft) alloc = nmodes;
 }
 
@@ -674,7 +683,7 @@ std::vector<double> StructureFactor::Impl::read_local(const io::H5File& f, const
   const std::vector<std::int64_t> counts = f.gathered_counts(ds);
   bool same = counts.size() == sz(size);
   for (std::size_t p = 0; same && p < sz(size); ++p)
-    same = counts[p] == 2 * slab_rows[p] * geo.row_modes();
+    same = counts[p] == 2 * modes_of_rank(static_cast<int>(p));
   if (same) return f.read_gathered(ds);
   const std::vector<double> all = f.read_vector_double(ds);
   if (static_cast<std::int64_t>(all.size()) != 2 * geo.total())
@@ -753,8 +762,8 @@ StructureFactorEstimate StructureFactor::estimate() const {
     std::vector<int> counts(sz(m.size)), displs(sz(m.size));
     int offset = 0;
     for (std::size_t p = 0; p < sz(m.size); ++p) {
-      const std::int64_t first = m.slab_start[p] * m.geo.row_modes();
-      const std::int64_t n = m.slab_rows[p] * m.geo.row_modes() - (m.slab_rows[p] > 0 && first == 0 ? 1 : 0);
+      const std::int64_t all = m.modes_of_rank(static_cast<int>(p));
+      const std::int64_t n = all - (all > 0 && m.offset_of_rank(static_cast<int>(p)) == 0 ? 1 : 0);
       counts[p] = static_cast<int>(4 * static_cast<std::int64_t>(np) * n);
       displs[p] = offset;
       offset += counts[p];

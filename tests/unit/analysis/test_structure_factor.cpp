@@ -276,6 +276,12 @@ TEST(StructureFactor, FlatAnd1DWhiteNoise) {
       ++full;
     }
     EXPECT_EQ(full, static_cast<std::size_t>(g.num_cells() - 1));
+    std::int64_t in_shells = 0;
+    for (std::size_t s = 0; s < e.shells().size(); ++s) {
+      in_shells += e.shells()[s].count;
+      EXPECT_NEAR(e.shell_mean(0, s), sigma2, 4 * e.shell_standard_error(0, s));
+    }
+    EXPECT_EQ(in_shells, g.num_cells() - 1);
     for (int d = 0; d < 3; ++d)
       if (!g.active(d)) {
         std::array<int, 3> bad{0, 0, 0};
