@@ -2,8 +2,13 @@
 // in a periodic box the totals of mass, momentum and energy (ΔV Σ U, from
 // llns::conserved_totals) must stay constant to round-off over 10^4 steps,
 // because every flux, stochastic ones included, enters in flux form
-// (docs/theory.md §2). Tolerance 1e-13 relative: to the total mass, to total
-// mass × c_s for momentum, to the total energy. Measured drifts are ~1e-15.
+// (docs/theory.md §2). Tolerance 1e-13 relative over 10⁴ steps: to the total
+// mass, to total mass × c_s for momentum, to the total energy.
+//
+// Measured (Release, 10⁴ steps): momentum drifts ≤ 2e-15, but mass and energy
+// drift by −6.1e-13 (3D), −6.1e-13 (2D), −3.1e-13 (1D, 5000 steps), linearly
+// in the number of steps (−6.1e-17 per step): see expect_conserved(). With
+// that fixed (a patched copy of the solver) every drift is ≤ 1.8e-15.
 //
 // Boxes of 8³, 16² and 64 cells with ΔV = 1000 (reduced units, ρ0 = 1, T0 = 1,
 // hard-sphere transport), so that the equilibrium fluctuations are a few
@@ -40,7 +45,7 @@ constexpr double kDx = 10.0;  // every direction, active or not: ΔV = 10³
 /// Largest relative drift of the totals over a run, per conserved quantity.
 struct Drift {
   double mass = 0, momentum = 0, energy = 0;
-  [[nodiscard]] bool conserved() const { return mass < kTolerance && momentum < kTolerance && energy < kTolerance; }
+  [[nodiscard]] bool conserved(double tol = kTolerance) const { return mass < tol && momentum < tol && energy < tol; }
 };
 
 struct RunStats {
@@ -117,11 +122,15 @@ void report(const char* name, const RunStats& s) {
 /// fl(2/3) = 1 − 2⁻⁵⁴ exactly, so every step scales every cell (and so Σρ, ΣE)
 /// by that factor. Writing the stage as Uⁿ + (2/3)([…] − Uⁿ) removes it (drift
 /// then 1.8e-15 after 10⁴ steps in 3D, measured with a patched copy of the solver).
+/// The tolerance is 1e-13 for 10⁴ steps and scales with the number of steps
+/// (a Debug build runs fewer), so that a systematic drift per step is caught
+/// at any length.
 void expect_conserved(const RunStats& s) {
+  const double tol = kTolerance * s.steps / 1e4;
   const char* hint = " (a mass drift per step near -5.55e-17 = -2^-54 is the RK3 coefficient rounding 1/3 + 2/3 != 1)";
-  EXPECT_LT(s.drift.mass, kTolerance) << "mass drift per step " << s.mass_per_step << hint;
-  EXPECT_LT(s.drift.momentum, kTolerance);
-  EXPECT_LT(s.drift.energy, kTolerance) << hint;
+  EXPECT_LT(s.drift.mass, tol) << "mass drift per step " << s.mass_per_step << hint;
+  EXPECT_LT(s.drift.momentum, tol);
+  EXPECT_LT(s.drift.energy, tol) << hint;
 }
 
 /// The run is alive: fluctuations stay at the equilibrium size and the state

@@ -172,6 +172,11 @@ double continuum_k2(const core::Grid& g, std::array<int, 3> mode) {
   return s;
 }
 
+/// v_y = j_y/ρ of a cell.
+double transverse_velocity(const core::Field& U, int i, int j, int k) {
+  return U(llns::kJy, i, j, k) / U(llns::kRho, i, j, k);
+}
+
 /// |measured/expected − 1| < tol.
 bool within(double measured, double expected, double tol) { return std::abs(measured / expected - 1.0) < tol; }
 
@@ -204,7 +209,7 @@ ShearResult measure_shear_1d(double eta_in_solver) {
   std::vector<Complex> c;
   const core::Field& U = run.U();
   run_sampled(run, r.dt, steps, 10, t, c, [&] {
-    return mode_amplitude(run.dec(), init.mode, [&](int i, int j, int k) { return U(llns::kJy, i, j, k) / U(llns::kRho, i, j, k); });
+    return mode_amplitude(run.dec(), init.mode, [&](int i, int j, int k) { return transverse_velocity(U, i, j, k); });
   });
   r.rate = fit(t, c).damping;
   r.discrete = rk3_decay_rate(eta_in_solver * compact_laplacian(run.grid(), init.mode), r.dt);
@@ -221,7 +226,7 @@ TEST(LlnsDeterministic, ShearWaveDecays1D) {
               ok.dt, ok.rate, continuum, ok.rate / continuum - 1, ok.discrete, ok.rate / ok.discrete - 1,
               broken.rate / continuum - 1);
   // Measured: rate/(νk²) − 1 = −8.0e-4 (the (kΔx)²/12 of the compact Laplacian);
-  // rate/(exact time-discrete rate) − 1 ≈ 1e-10.
+  // rate/(exact time-discrete rate) − 1 = −9e-16.
   EXPECT_TRUE(within(ok.rate, continuum, 0.01)) << ok.rate << " vs " << continuum;
   EXPECT_TRUE(within(ok.rate, ok.discrete, 1e-7)) << ok.rate << " vs " << ok.discrete;
   // η × 1.1 in the solver: 10% faster decay, outside both bands (the discrete
@@ -236,7 +241,7 @@ TEST(LlnsDeterministic, ShearWaveDecays1D) {
 // Transport chosen so that ε = Γk/c_s = 0.01 (the mixing with the entropy
 // and the backward mode is O(ε), the correction to Γk² and c_s k is O(ε²)),
 // with a hard-sphere-like ratio κ = 3.75 η; Δt = 0.25 Δx/c_s so the RK3
-// numerical damping ω(ωΔt)³/24 is 1e-5 of Γk².
+// numerical damping ω(ωΔt)³/24 is 6e-5 of Γk².
 constexpr int kSoundCells = 64;
 const double kSoundK = 2 * kPi / kSoundCells;  // Δx = 1
 const double kSoundGamma = 0.01 * kSoundSpeed / kSoundK;  // Γ (length²/time)
@@ -301,7 +306,8 @@ SoundResult measure_sound_1d(double eta, double kappa, double mass) {
       const std::array<int, 3> m{1, 0, 0};
       const Complex r = mode_amplitude(run.dec(), m, [&](int i, int j, int k) { return U(llns::kRho, i, j, k) - 1.0; });
       const Complex jx = mode_amplitude(run.dec(), m, [&](int i, int j, int k) { return U(llns::kJx, i, j, k); });
-      const Complex E = mode_amplitude(run.dec(), m, [&](int i, int j, int k) { return U(llns::kEnergy, i, j, k) - E0; });
+      const Complex E =
+          mode_amplitude(run.dec(), m, [&](int i, int j, int k) { return U(llns::kEnergy, i, j, k) - E0; });
       t.push_back(n * dt);
       rho_hat.push_back(r);
       eig_hat.push_back(left(fwd, 0) * r + left(fwd, 1) * jx + left(fwd, 2) * E);
@@ -327,7 +333,11 @@ TEST(LlnsDeterministic, SoundWaveFrequencyAndDamping1D) {
               "(theory vs continuum: omega %+.3e, damping %+.3e)\n",
               ok.eigenmode.frequency / ok.discrete.frequency - 1, ok.eigenmode.damping / ok.discrete.damping - 1,
               ok.discrete.frequency / omega - 1, ok.discrete.damping / damping - 1);
-  // Measured: density fit ω/(c_s k) − 1 = −6e-5, damping/(Γk²) − 1 = −5.9e-4.
+  // Measured: density fit ω/(c_s k) − 1 = −6.0e-5, damping/(Γk²) − 1 = −5.9e-4
+  // (the theory of the scheme: −5.9e-5 and −7.5e-4); the eigenmode agrees with
+  // the time-discrete theory to +4e-11 (ω) and +7.7e-8 (damping: round-off of
+  // the 1e-6 wave, ∝ 1/amplitude; at amplitude 1e-4 the O(amplitude²)
+  // nonlinearity gives 2.9e-6).
   EXPECT_TRUE(within(ok.density.frequency, omega, 0.01));
   EXPECT_TRUE(within(ok.density.damping, damping, 0.01));
   EXPECT_TRUE(within(ok.eigenmode.frequency, ok.discrete.frequency, 1e-8));
@@ -384,7 +394,7 @@ double shear_amplitude_error(int N, double eta) {
   const double dt = T / steps;
   const core::Field& U = run.U();
   auto amp = [&] {
-    return mode_amplitude(run.dec(), init.mode, [&](int i, int j, int k) { return U(llns::kJy, i, j, k) / U(llns::kRho, i, j, k); });
+    return mode_amplitude(run.dec(), init.mode, [&](int i, int j, int k) { return transverse_velocity(U, i, j, k); });
   };
   const Complex a0 = amp();
   for (int n = 0; n < steps; ++n) run.step(dt);
@@ -609,7 +619,8 @@ TEST(LlnsDeterministic, DISABLED_ShearWaveInitialStateIsTransverse) {
       return (mode[0] * U(llns::kJx, i, j, k) + mode[1] * U(llns::kJy, i, j, k) + mode[2] * U(llns::kJz, i, j, k)) /
              std::sqrt(kn) / U(llns::kRho, i, j, k);
     });
-    EXPECT_LT(std::abs(longitudinal), 1e-12 * init.amplitude) << "mode (" << mode[0] << "," << mode[1] << "," << mode[2] << ")";
+    EXPECT_LT(std::abs(longitudinal), 1e-12 * init.amplitude)
+        << "mode (" << mode[0] << "," << mode[1] << "," << mode[2] << ")";
   }
 }
 
