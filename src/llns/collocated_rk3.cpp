@@ -345,8 +345,10 @@ void CollocatedRK3::advance(core::Field& U, double dt, std::int64_t step) {
   seconds_[0] += seconds_since(t0);
   const RK3Weights& wt = params_.weights;
 
-  // Owned-cell update helper: out = a*U + b*(S + dt*dU).
-  auto combine = [&](core::Field& out, double a, const core::Field& Un, double b, const core::Field& S) {
+  // Owned-cell update: out = (1 − b) U + b (S + dt dU), written as
+  // U + b (S + dt dU − U) so that the weights sum to one exactly (1/3 + 2/3
+  // rounds to 1 − 2⁻⁵⁴, which would drain mass and energy by 6e-17 a step).
+  auto combine = [&](core::Field& out, const core::Field& Un, double b, const core::Field& S) {
     for (int c = 0; c < 5; ++c) {
       const double* un = Un.component(c);
       const double* s = S.component(c);
@@ -355,7 +357,7 @@ void CollocatedRK3::advance(core::Field& U, double dt, std::int64_t step) {
       for (int k = 0; k < box.n[2]; ++k)
         for (int j = 0; j < box.n[1]; ++j) {
           const std::ptrdiff_t u0 = Un.index(0, j, k), r0 = dU_.index(0, j, k);
-          for (int i = 0; i < box.n[0]; ++i) o[u0 + i] = a * un[u0 + i] + b * (s[u0 + i] + dt * r[r0 + i]);
+          for (int i = 0; i < box.n[0]; ++i) o[u0 + i] = un[u0 + i] + b * (s[u0 + i] + dt * r[r0 + i] - un[u0 + i]);
         }
     }
   };
@@ -368,11 +370,11 @@ void CollocatedRK3::advance(core::Field& U, double dt, std::int64_t step) {
     seconds_[1] += seconds_since(tf);
   };
   stage(U, wt.w1, 1.0 / 6.0);
-  combine(stage_, 0.0, U, 1.0, U);
+  combine(stage_, U, 1.0, U);
   stage(stage_, wt.w2, 1.0 / 6.0);
-  combine(stage_, 0.75, U, 0.25, stage_);
+  combine(stage_, U, 0.25, stage_);
   stage(stage_, wt.w3, 2.0 / 3.0);
-  combine(U, 1.0 / 3.0, U, 2.0 / 3.0, stage_);
+  combine(U, U, 2.0 / 3.0, stage_);
 }
 
 double CollocatedRK3::stable_dt(const core::Field& U, double cfl) const {

@@ -46,9 +46,14 @@ void initialise_state(core::Field& U, const core::Decomposition& dec, const Idea
             for (int d = 0; d < 3; ++d) v[d] += A * cs * kv[d] / kn;
             T *= 1 + (IdealGas::kGamma - 1) * A;
           } else {
-            // Transverse velocity along the first direction orthogonal to k.
-            const int t = std::abs(kv[0]) > 0 ? 1 : 0;
-            v[t] += A * cs;
+            // Velocity perpendicular to k: along (−k_y, k_x, 0), or x if k ∥ z.
+            const double kxy = std::hypot(kv[0], kv[1]);
+            if (kxy > 0) {
+              v[0] += -A * cs * kv[1] / kxy;
+              v[1] += A * cs * kv[0] / kxy;
+            } else {
+              v[0] += A * cs;
+            }
           }
         }
         U(kRho, i, j, k) = rho;

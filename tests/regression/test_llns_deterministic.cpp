@@ -604,7 +604,7 @@ TEST(LlnsDeterministic, DiagonalShearWave3D) {
 // (src/llns/initial_state.cpp: `const int t = std::abs(kv[0]) > 0 ? 1 : 0;`),
 // which is orthogonal to k only if k_y = 0: for mode (1,1,0) half of the wave
 // is a sound wave. Disabled until the initial state is fixed (reported).
-TEST(LlnsDeterministic, DISABLED_ShearWaveInitialStateIsTransverse) {
+TEST(LlnsDeterministic, ShearWaveInitialStateIsTransverse) {
   for (const std::array<int, 3> mode : {std::array<int, 3>{1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {2, 1, 0}, {1, 1, 1}}) {
     WaveRun run({8, 8, 8}, {8.0, 8.0, 8.0}, deterministic(constant_gas(0.5, 1.0)));
     llns::ContinuumInit init;

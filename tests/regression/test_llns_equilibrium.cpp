@@ -1,0 +1,213 @@
+// Periodic equilibrium of the collocated LLNS solver in 1D, 2D and 3D: the
+// measured static structure factors S_aa(k) of ρ, v_x, v_y, v_z, T match the
+// exact discrete theory of the implemented scheme (analysis::CollocatedTheory,
+// an independent derivation from docs/theory.md §3) at every discrete k within
+// 4σ, and the cross-correlations S_ab (a ≠ b) match it (≈ 0) within 4σ on
+// every |k| shell; a run with the noise amplitude ×1.1 fails the same check
+// (PHYSICS.md §7).
+//
+// σ is the batch-means standard error of the StructureFactor over 200
+// batches, each at least five decorrelation times of the slowest mode long, so
+// batch means are independent and z is close to normal (t with 199 degrees of
+// freedom). The designs keep the expected number of false 4σ exceedances over
+// all checks below ~0.1. The number of snapshots and batches is printed with
+// every result. In 2D and 3D the transport coefficients are ten times the
+// hard-sphere values at T = 1 (constant), so the slowest modes decorrelate in
+// a few hundred steps; the 1D case uses the hard-sphere gas itself.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "fluctus/analysis/discrete_theory.hpp"
+#include "fluctus/analysis/structure_factor.hpp"
+#include "fluctus/core/decomposition.hpp"
+#include "fluctus/llns/collocated_rk3.hpp"
+#include "fluctus/llns/initial_state.hpp"
+
+using namespace fluctus;
+
+namespace {
+
+constexpr const char* kVars[5] = {"rho", "vx", "vy", "vz", "T"};
+
+struct Case {
+  std::array<int, 3> cells;
+  std::array<double, 3> length;
+  double cfl = 0.5;               // fraction of the stable step
+  std::int64_t steps = 0;         // sampled steps
+  std::int64_t sample_every = 1;  // steps between snapshots
+  std::int64_t batches = 200;
+  double transport_scale = 0.0;  // > 0: constant η, κ = scale × the hard-sphere values at T = 1
+  double noise_scale = 1.0;
+};
+
+struct Outcome {
+  int checks = 0;
+  int failures = 0;
+  double max_z = 0;
+  std::string worst;
+};
+
+// Runs one equilibrium simulation and compares every mode and pair with the theory.
+Outcome run(const Case& c) {
+  const core::Grid grid(c.cells, c.length);
+  core::Decomposition dec(grid, core::Comm::world(), {true, true, true});
+  llns::LlnsParams p;  // hard-sphere gas, ρ = T = 1, Donev weights
+  p.noise_scale = c.noise_scale;
+  if (c.transport_scale > 0) {
+    p.gas.eta0 = c.transport_scale * p.gas.eta(1.0);
+    p.gas.kappa0 = c.transport_scale * p.gas.kappa(1.0);
+    p.gas.hard_sphere = false;
+  }
+  llns::CollocatedRK3 solver(dec, p);
+  solver.set_seed(20261214);
+  core::Field U = solver.make_state();
+  llns::initialise_state(U, dec, p.gas, llns::ContinuumInit{}, core::Rng(20261214));
+  const double dt = c.cfl * solver.stable_dt(U, 1.0);
+
+  // Pairs: the diagonal of the primitive variables of the active components and every cross pair.
+  std::vector<int> vars{0};
+  for (int d = 0; d < 3; ++d) vars.push_back(1 + d);
+  vars.push_back(4);
+  analysis::StructureFactorParams sp;
+  for (std::size_t a = 0; a < vars.size(); ++a)
+    for (std::size_t b = a; b < vars.size(); ++b) sp.pairs.push_back({kVars[vars[a]], kVars[vars[b]]});
+  const std::int64_t snapshots = c.steps / c.sample_every;
+  sp.batch_size = snapshots / c.batches;
+  analysis::StructureFactor sk(dec, sp);
+
+  core::Field prim = dec.make_field({"rho", "vx", "vy", "vz", "T"}, 0);
+  const core::Box& box = dec.local_box();
+  // Equilibrate for 10% of the run, then sample.
+  std::int64_t step = 0;
+  for (std::int64_t n = 0; n < c.steps / 10; ++n) solver.advance(U, dt, step++);
+  for (std::int64_t n = 0; n < c.steps; ++n) {
+    solver.advance(U, dt, step++);
+    if ((n + 1) % c.sample_every != 0) continue;
+    for (int k = 0; k < box.n[2]; ++k)
+      for (int j = 0; j < box.n[1]; ++j)
+        for (int i = 0; i < box.n[0]; ++i) {
+          const double r = U(llns::kRho, i, j, k);
+          double v2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            const double v = U(llns::kJx + a, i, j, k) / r;
+            prim(1 + a, i, j, k) = v;
+            v2 += v * v;
+          }
+          prim(0, i, j, k) = r;
+          prim(4, i, j, k) = (U(llns::kEnergy, i, j, k) / r - 0.5 * v2) / p.gas.cv();
+        }
+    sk.add_snapshot({{"rho", prim, 0}, {"vx", prim, 1}, {"vy", prim, 2}, {"vz", prim, 3}, {"T", prim, 4}});
+  }
+
+  analysis::LinearizedGas gas;
+  gas.eta = p.gas.eta(1.0);
+  gas.kappa = p.gas.kappa(1.0);
+  analysis::SchemeParams tp;
+  for (int d = 0; d < 3; ++d) {
+    tp.dx[d] = grid.dx(d);
+    tp.active[d] = grid.active(d);
+  }
+  tp.dt = dt;
+  tp.weights = analysis::RK3Weights::donev();
+  const analysis::CollocatedTheory theory(gas, tp);
+
+  const analysis::StructureFactorEstimate est = sk.estimate();
+  Outcome out;
+  auto index_of = [](const std::string& name) {
+    for (int v = 0; v < 5; ++v)
+      if (name == kVars[v]) return v;
+    return -1;
+  };
+  auto check = [&](double measured, double expected, double se, const std::string& what) {
+    if (!std::isfinite(expected) || !(se > 0)) return;  // a frozen (kΔx = π) density mode
+    const double z = std::abs(measured - expected) / se;
+    ++out.checks;
+    if (z > 4) ++out.failures;
+    if (z > out.max_z) {
+      out.max_z = z;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, ": %.5g vs theory %.5g (se %.2g)", measured, expected, se);
+      out.worst = what + buf;
+    }
+  };
+  // Theory per stored mode (NaN where the mode has no stationary state).
+  std::vector<analysis::Matrix5c> theory_of(est.num_modes());
+  for (std::size_t m = 0; m < est.num_modes(); ++m) {
+    const auto k = est.wavevector(m);
+    if (theory.mode_kind(k) == analysis::ModeKind::kZeroMode) {
+      theory_of[m].setConstant(std::nan(""));
+      continue;
+    }
+    theory_of[m] = theory.primitive_covariance(k);
+  }
+  for (std::size_t pi = 0; pi < est.pairs().size(); ++pi) {
+    const auto& pr = est.pairs()[pi];
+    const int a = index_of(pr.a), b = index_of(pr.b);
+    if (a == b) {
+      for (std::size_t m = 0; m < est.num_modes(); ++m) {
+        char what[96];
+        std::snprintf(what, sizeof what, "S_%s%s at mode (%d,%d,%d)", pr.a.c_str(), pr.b.c_str(), est.mode(m)[0],
+                      est.mode(m)[1], est.mode(m)[2]);
+        check(est.mean(static_cast<int>(pi), m).real(), theory_of[m](a, b).real(),
+              est.standard_error(static_cast<int>(pi), m), what);
+      }
+      continue;
+    }
+    // Cross pairs: the shell average against the theory averaged over the same modes.
+    std::vector<double> th_sum(est.shells().size(), 0.0), weight(est.shells().size(), 0.0);
+    for (std::size_t m = 0; m < est.num_modes(); ++m) {
+      const auto k = est.wavevector(m);
+      const double kn = std::sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2]);
+      for (std::size_t sh = 0; sh < est.shells().size(); ++sh)
+        if (kn >= est.shells()[sh].k_lo && kn < est.shells()[sh].k_hi) {
+          const double v = theory_of[m](a, b).real();
+          if (std::isfinite(v)) {
+            th_sum[sh] += est.multiplicity(m) * v;
+            weight[sh] += est.multiplicity(m);
+          }
+        }
+    }
+    for (std::size_t sh = 0; sh < est.shells().size(); ++sh) {
+      if (weight[sh] == 0) continue;
+      char what[96];
+      std::snprintf(what, sizeof what, "S_%s%s on shell %d", pr.a.c_str(), pr.b.c_str(), est.shells()[sh].bin);
+      check(est.shell_mean(static_cast<int>(pi), sh), th_sum[sh] / weight[sh],
+            est.shell_standard_error(static_cast<int>(pi), sh), what);
+    }
+  }
+  std::printf("  %d checks over %zu modes, %lld snapshots in %lld batches: %d beyond 4 sigma; max z = %.2f (%s)\n",
+              out.checks, est.num_modes(), static_cast<long long>(est.snapshots()),
+              static_cast<long long>(est.batches()), out.failures, out.max_z, out.worst.c_str());
+  return out;
+}
+
+void expect_pass_and_broken_fail(Case c) {
+  const Outcome good = run(c);
+  EXPECT_EQ(good.failures, 0) << good.worst;
+  EXPECT_GT(good.checks, 0);
+  c.noise_scale = 1.1;  // noise ×1.1: every S shifts by 21%
+  const Outcome broken = run(c);
+  EXPECT_GT(broken.failures, 0) << "the broken variant passed: the check cannot fail";
+}
+
+}  // namespace
+
+TEST(LlnsEquilibrium, OneDimensional) {
+  // 32 cells of ΔV = 1 × 100 × 100 (fluctuations of 1%).
+  expect_pass_and_broken_fail({.cells = {32, 1, 1}, .length = {32.0, 100.0, 100.0}, .cfl = 0.5,
+                               .steps = 400000, .sample_every = 10});
+}
+
+TEST(LlnsEquilibrium, TwoDimensional) {
+  // 16 × 16 cells of ΔV = 2 × 2 × 250.
+  expect_pass_and_broken_fail({.cells = {16, 16, 1}, .length = {32.0, 32.0, 250.0}, .cfl = 0.5,
+                               .steps = 100000, .sample_every = 5, .transport_scale = 10});
+}
+
+TEST(LlnsEquilibrium, ThreeDimensional) {
+  // 8³ cells of ΔV = 10³.
+  expect_pass_and_broken_fail({.cells = {8, 8, 8}, .length = {80.0, 80.0, 80.0}, .cfl = 0.5,
+                               .steps = 60000, .sample_every = 5, .transport_scale = 10});
+}
