@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "fluctus/core/error.hpp"
 
@@ -26,15 +27,22 @@ bool all_zero(const std::array<cplx, 3>& v) {
   return std::all_of(v.begin(), v.end(), [](cplx z) { return z == cplx{0.0, 0.0}; });
 }
 
-ModeSpectrum make_spectrum(std::array<cplx, 5> rates) {
-  std::sort(rates.begin(), rates.end(), [](cplx a, cplx b) {
-    if (a.imag() != b.imag()) return a.imag() > b.imag();
-    return a.real() > b.real();
+ModeSpectrum make_spectrum(const std::array<cplx, 5>& rates) {
+  // Sort by descending Im λ, treating round-off-sized imaginary parts as 0 so
+  // that the non-propagating modes come out in a stable order (descending Re λ).
+  double scale = 0.0;
+  for (const cplx& r : rates) scale = std::max(scale, std::abs(r));
+  std::array<std::pair<double, cplx>, 5> keyed;
+  for (int i = 0; i < 5; ++i)
+    keyed[i] = {std::abs(rates[i].imag()) <= 1e-10 * scale ? 0.0 : rates[i].imag(), rates[i]};
+  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first > b.first;
+    return a.second.real() > b.second.real();
   });
   ModeSpectrum s;
-  s.rates = rates;
-  s.sound_frequency = rates[0].imag();
-  s.sound_damping = -rates[0].real();
+  for (int i = 0; i < 5; ++i) s.rates[i] = keyed[i].second;
+  s.sound_frequency = s.rates[0].imag();
+  s.sound_damping = -s.rates[0].real();
   return s;
 }
 
@@ -238,6 +246,34 @@ Matrix5c CollocatedTheory::semi_discrete_dynamic_structure_factor(const Wavevect
   // BB* is Hermitian, so X* = BB* A⁻* and A⁻¹ X* = A⁻¹ BB* A⁻*.
   const Matrix5c S = lu.solve(Matrix5c(X.adjoint()));
   return 0.5 * (S + S.adjoint());
+}
+
+std::vector<Matrix5c> CollocatedTheory::dynamic_structure_factor(const Wavevector& k,
+                                                                const std::vector<double>& omegas,
+                                                                int sample_interval) const {
+  if (sample_interval < 1) throw Error("CollocatedTheory: sample_interval must be at least 1");
+  const ModeSymbols sym = symbols(k);
+  if (all_zero(sym.g) || all_zero(sym.h))
+    throw Error("CollocatedTheory: dynamic_structure_factor needs a stationary mode (k = 0 or frozen density)");
+  const LinearStochasticRK3 map = step_map(k);
+  const Matrix5c C = map.stationary_covariance();  // throws if not stationary
+  // R^s − I without cancellation: (I + A)(I + E) − I = A + E + A E.
+  const Matrix5c E = map.step_increment();
+  Matrix5c Es = E;
+  for (int i = 1; i < sample_interval; ++i) Es = Es + E + Es * E;
+  const double tau = sample_interval * params_.dt;
+  std::vector<Matrix5c> out;
+  out.reserve(omegas.size());
+  for (const double omega : omegas) {
+    const double phi = omega * tau;
+    // I − (I + E_s) e^{iφ} = (1 − e^{iφ}) I − E_s e^{iφ}, with 1 − e^{iφ} = −2i sin(φ/2) e^{iφ/2}.
+    const cplx one_minus = -2.0 * kI * std::sin(0.5 * phi) * std::polar(1.0, 0.5 * phi);
+    const Matrix5c A = one_minus * Matrix5c::Identity() - std::polar(1.0, phi) * Es;
+    const Matrix5c X = Eigen::PartialPivLU<Matrix5c>(A).solve(C);
+    const Matrix5c S = tau * (X + X.adjoint() - C);
+    out.push_back(0.5 * (S + S.adjoint()));
+  }
+  return out;
 }
 
 ModeSpectrum CollocatedTheory::semi_discrete_spectrum(const Wavevector& k) const {

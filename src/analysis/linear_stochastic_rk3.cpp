@@ -74,8 +74,8 @@ MatrixXcd kron(const MatrixXcd& A, const MatrixXcd& B) {
 // solution is Hermitian; this removes the round-off asymmetry).
 MatrixXcd solve_vectorised(const MatrixXcd& M, const MatrixXcd& S, const char* what) {
   const Eigen::Index n = S.rows();
-  Eigen::FullPivLU<MatrixXcd> lu(M);
-  if (!lu.isInvertible() || lu.rcond() < 1e-14)
+  const Eigen::PartialPivLU<MatrixXcd> lu(M);
+  if (!(lu.rcond() > 1e-14))
     throw Error(std::string(what) + ": the Lyapunov equation is singular (a marginal mode?)");
   const Eigen::VectorXcd rhs = -Eigen::Map<const Eigen::VectorXcd>(S.data(), n * n);
   const Eigen::VectorXcd x = lu.solve(rhs);

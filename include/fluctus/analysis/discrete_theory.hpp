@@ -13,6 +13,7 @@
 
 #include <array>
 #include <complex>
+#include <vector>
 
 #include "fluctus/analysis/linear_stochastic_rk3.hpp"
 #include "fluctus/analysis/linearized_gas.hpp"
@@ -55,7 +56,7 @@ enum class ModeKind {
 
 /// \brief Eigenvalues λ of a mode's dynamics (perturbations ∝ e^{λt}).
 struct ModeSpectrum {
-  std::array<std::complex<double>, 5> rates{};  ///< λ (1/time), sorted by descending Im λ
+  std::array<std::complex<double>, 5> rates{};  ///< λ (1/time), sorted by descending Im λ (|Im λ| < 1e-10 max|λ| counts as 0), ties by descending Re λ
   double sound_frequency = 0.0;  ///< Im λ of rates[0], the forward sound mode (rad/time)
   double sound_damping = 0.0;    ///< −Re λ of rates[0] (1/time)
 };
@@ -116,6 +117,17 @@ class CollocatedTheory {
   /// normalised so that ∫ S dω/2π = the static covariance; ω in rad/time.
   [[nodiscard]] Matrix5c semi_discrete_dynamic_structure_factor(const Wavevector& k,
                                                                double omega) const;
+
+  /// \brief Dynamic structure factor of (ρ, j, E) of the time-discrete scheme
+  /// sampled every `sample_interval` steps (τ = sample_interval·Δt):
+  /// S(k, ω) = τ Σ_n C(nτ) e^{iωnτ} with C(nτ) = Rⁿ C for n ≥ 0, i.e.
+  /// τ[X + X* − C], X = (I − R^s e^{iωτ})⁻¹ C; ∫ S dω/2π over (−π/τ, π/τ] = C.
+  /// This is what a windowless periodogram of the solver's samples estimates.
+  /// One Lyapunov solve serves all `omegas` (rad/time). Throws fluctus::Error
+  /// unless mode_kind(k) is kStationary.
+  [[nodiscard]] std::vector<Matrix5c> dynamic_structure_factor(const Wavevector& k,
+                                                               const std::vector<double>& omegas,
+                                                               int sample_interval = 1) const;
 
   /// \brief Eigenvalues of L(k): the dispersion relation of the semi-discrete scheme.
   [[nodiscard]] ModeSpectrum semi_discrete_spectrum(const Wavevector& k) const;
