@@ -13,8 +13,8 @@
 /// - Every x-row of a block lies in one slab: with two or more active
 ///   directions S is never x. One MPI_Alltoallv per snapshot moves every
 ///   variable at once; the send layout is [destination][variable][rows in
-///   block order], so a block row is one contiguous copy (the mean is
-///   subtracted on the way), and the receiver copies each row straight into
+///   block order], so a block row is one contiguous copy (summed on the way
+///   for the mean, which the receiver subtracts), and each row goes straight into
 ///   FFTW's padded real array (last dimension 2(n_F/2 + 1)) with a row table
 ///   made in the constructor. No index arithmetic per value, no allocation.
 /// - fftw_mpi_plan_dft_r2c (non-transposed output) then does its own global
@@ -144,9 +144,9 @@ std::vector<std::int64_t> as_i64(const std::array<int, 3>& a) { return {a[0], a[
 
 // One step of Welford's update of the mean and sum of squared deviations of
 // batch means (numerically stable; the state is what a checkpoint stores).
-inline void welford(double x, double n, double& mean, double& m2) {
+inline void welford(double x, double inv_n, double& mean, double& m2) {
   const double d = x - mean;
-  mean += d / n;
+  mean += d * inv_n;
   m2 += d * (x - mean);
 }
 inline double welford_se(double m2, std::int64_t n) {
@@ -200,9 +200,13 @@ struct StructureFactor::Impl {
   struct Row {
     std::size_t src, var_stride, dst, len;
   };
+  // Per local mode (re, im): `sum` of the completed batches (added once per
+  // batch, so a snapshot touches only `batch`), the running batch, and
+  // Welford's mean and squared deviations of the batch means.
   struct Accumulator {
-    std::vector<double> sum, batch, batch_mean, batch_m2;  // (re, im) per local mode
-    std::vector<double> shell_mean, shell_m2;               // per shell
+    std::vector<double> sum, batch, batch_mean, batch_m2;
+    std::vector<double> shell_mean, shell_m2;  // per shell
+    [[nodiscard]] double total(std::size_t j) const { return sum[j] + batch[j]; }
   };
 
   core::Grid grid;
@@ -256,7 +260,6 @@ struct StructureFactor::Impl {
   void setup_exchange();
   void setup_modes();
   void resolve(std::span<const ScalarVariable> views);
-  void compute_means();
   void exchange();
   void transform(std::size_t v);
   const std::vector<std::complex<double>>& phase_for(int mask);
@@ -558,37 +561,27 @@ void StructureFactor::Impl::resolve(std::span<const ScalarVariable> views) {
   }
 }
 
-void StructureFactor::Impl::compute_means() {
+void StructureFactor::Impl::exchange() {
+  // One pass over each field: pack every block row and sum it for the mean
+  // (subtracted on unpacking, once the global means are known).
   for (std::size_t v = 0; v < variables.size(); ++v) {
     const core::Field& f = *resolved[v]->field;
     const int c = resolved[v]->component;
     double s = 0.0;
-    for (int k = 0; k < box.n[2]; ++k)
-      for (int j = 0; j < box.n[1]; ++j) {
-        const double* row = f.component(c) + f.index(0, j, k);
-        for (int i = 0; i < box.n[0]; ++i) s += row[i];
-      }
-    means[v] = s;
-  }
-  if (size > 1) comm.sum_in_place(means);
-  const double n = static_cast<double>(grid.num_cells());
-  for (double& m : means) m /= n;
-}
-
-void StructureFactor::Impl::exchange() {
-  // Pack: each block row once per variable, minus the mean.
-  for (std::size_t v = 0; v < variables.size(); ++v) {
-    const core::Field& f = *resolved[v]->field;
-    const int c = resolved[v]->component;
-    const double mean = means[v];
     std::size_t rr = 0;
     for (int k = 0; k < box.n[2]; ++k)
       for (int j = 0; j < box.n[1]; ++j, ++rr) {
         const double* row = f.component(c) + f.index(0, j, k);
         double* dst = send.data() + row_send[rr] + v * row_send_stride[rr];
-        for (int i = 0; i < box.n[0]; ++i) dst[i] = row[i] - mean;
+        for (int i = 0; i < box.n[0]; ++i) {
+          dst[i] = row[i];
+          s += row[i];
+        }
       }
+    means[v] = s;
   }
+  if (size > 1) comm.sum_in_place(means);
+  for (double& m : means) m /= static_cast<double>(grid.num_cells());
 #if FLUCTUS_HAVE_MPI
   if (size > 1)
     check_mpi(MPI_Alltoallv(send.data(), scount.data(), sdispl.data(), MPI_DOUBLE, recv.data(), rcount.data(),
@@ -615,7 +608,12 @@ const std::vector<std::complex<double>>& StructureFactor::Impl::phase_for(int ma
 void StructureFactor::Impl::transform(std::size_t v) {
   if (!runs_fft) return;
   const double* src = size > 1 ? recv.data() : send.data();
-  for (const Row& row : unpack) std::copy_n(src + row.src + v * row.var_stride, row.len, in + row.dst);
+  const double mean = means[v];
+  for (const Row& row : unpack) {
+    const double* from = src + row.src + v * row.var_stride;
+    double* to = in + row.dst;
+    for (std::size_t i = 0; i < row.len; ++i) to[i] = from[i] - mean;
+  }
 #if FLUCTUS_HAVE_MPI
   if (mpi_fft)
     fftw_mpi_execute_dft_r2c(plan, in, out[v]);
@@ -643,20 +641,17 @@ void StructureFactor::Impl::accumulate() {
     const fftw_complex* a = out[pair_vars[p][0]];
     const fftw_complex* b = out[pair_vars[p][1]];
     double* batch = acc[p].batch.data();
-    double* sum = acc[p].sum.data();
     for (std::size_t q = 0; q < nmodes; ++q) {
       const double re = (a[q][0] * b[q][0] + a[q][1] * b[q][1]) * norm;
       const double im = (a[q][1] * b[q][0] - a[q][0] * b[q][1]) * norm;
       batch[2 * q] += re;
       batch[2 * q + 1] += im;
-      sum[2 * q] += re;
-      sum[2 * q + 1] += im;
     }
   }
 }
 
 void StructureFactor::Impl::close_batch() {
-  const double nb = static_cast<double>(batches + 1);
+  const double inv_nb = 1.0 / static_cast<double>(batches + 1);
   const double inv = 1.0 / static_cast<double>(batch_size);
   std::fill(shell_scratch.begin(), shell_scratch.end(), 0.0);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
@@ -664,15 +659,16 @@ void StructureFactor::Impl::close_batch() {
     double* shell = shell_scratch.data() + p * shells.size();
     for (std::size_t j = 0; j < 2 * nmodes; ++j) {
       const double x = a.batch[j] * inv;
-      welford(x, nb, a.batch_mean[j], a.batch_m2[j]);
+      welford(x, inv_nb, a.batch_mean[j], a.batch_m2[j]);
       if (j % 2 == 0 && shell_of[j / 2] >= 0) shell[shell_of[j / 2]] += weight[j / 2] * x;
+      a.sum[j] += a.batch[j];
       a.batch[j] = 0.0;
     }
   }
   comm.sum_in_place(shell_scratch);
   for (std::size_t p = 0; p < pairs.size(); ++p)
     for (std::size_t s = 0; s < shells.size(); ++s)
-      welford(shell_scratch[p * shells.size() + s] / static_cast<double>(shells[s].count), nb,
+      welford(shell_scratch[p * shells.size() + s] / static_cast<double>(shells[s].count), inv_nb,
               acc[p].shell_mean[s], acc[p].shell_m2[s]);
   ++batches;
   fill = 0;
@@ -716,7 +712,6 @@ bool StructureFactor::uses_fftw_mpi() const { return impl_->mpi_fft; }
 void StructureFactor::add_snapshot(std::span<const ScalarVariable> variables) {
   Impl& m = *impl_;
   m.resolve(variables);
-  m.compute_means();
   m.exchange();
   for (std::size_t v = 0; v < m.variables.size(); ++v) m.transform(v);
   if (m.runs_fft) m.accumulate();
@@ -751,8 +746,8 @@ StructureFactorEstimate StructureFactor::estimate() const {
     for (std::size_t p = 0; p < np; ++p) {
       const Impl::Accumulator& a = m.acc[p];
       double* rec = local.data() + 4 * ((q - skip) * np + p);
-      rec[0] = a.sum[2 * q] * inv_n;
-      rec[1] = a.sum[2 * q + 1] * inv_n;
+      rec[0] = a.total(2 * q) * inv_n;
+      rec[1] = a.total(2 * q + 1) * inv_n;
       rec[2] = welford_se(a.batch_m2[2 * q], m.batches);
       rec[3] = welford_se(a.batch_m2[2 * q + 1], m.batches);
       if (m.shell_of[q] >= 0) shell_sum[p * m.shells.size() + sz(m.shell_of[q])] += m.weight[q] * rec[0];
@@ -799,7 +794,7 @@ double StructureFactor::mean(int pair, const std::array<int, 3>& mode) const {
   bool conj = false;
   const std::int64_t q = m.geo.canonical(mode, conj) - m.mode_offset;
   const bool mine = q >= 0 && q < static_cast<std::int64_t>(m.nmodes);
-  const double v = mine ? m.acc[sz(pair)].sum[2 * sz(q)] : 0.0;
+  const double v = mine ? m.acc[sz(pair)].total(2 * sz(q)) : 0.0;
   const double total = m.size > 1 ? m.comm.sum(v) : v;
   return m.snapshots > 0 ? total / static_cast<double>(m.snapshots) : kNaN;
 }
@@ -810,7 +805,7 @@ double StructureFactor::mean_imag(int pair, const std::array<int, 3>& mode) cons
   bool conj = false;
   const std::int64_t q = m.geo.canonical(mode, conj) - m.mode_offset;
   const bool mine = q >= 0 && q < static_cast<std::int64_t>(m.nmodes);
-  const double v = mine ? m.acc[sz(pair)].sum[2 * sz(q) + 1] : 0.0;
+  const double v = mine ? m.acc[sz(pair)].total(2 * sz(q) + 1) : 0.0;
   const double total = m.size > 1 ? m.comm.sum(v) : v;
   return m.snapshots > 0 ? (conj ? -total : total) / static_cast<double>(m.snapshots) : kNaN;
 }
@@ -887,8 +882,8 @@ void StructureFactor::write(io::H5File& file, const std::string& group) const {
     std::array<std::vector<double>, 4> col;
     for (auto& c : col) c.reserve(n);
     for (std::size_t q = skip; q < m.nmodes; ++q) {
-      col[0].push_back(a.sum[2 * q] * inv_n);
-      col[1].push_back(a.sum[2 * q + 1] * inv_n);
+      col[0].push_back(a.total(2 * q) * inv_n);
+      col[1].push_back(a.total(2 * q + 1) * inv_n);
       col[2].push_back(welford_se(a.batch_m2[2 * q], m.batches));
       col[3].push_back(welford_se(a.batch_m2[2 * q + 1], m.batches));
       if (m.shell_of[q] >= 0) shell_sum[p * m.shells.size() + sz(m.shell_of[q])] += m.weight[q] * col[0].back();

@@ -9,6 +9,7 @@
 // rank 0). Also: a checkpoint saved on P ranks restores bitwise into a serial
 // accumulator and back; write() writes the canonical order; the dynamic
 // structure factor's amplitudes agree with the serial ones.
+#include <fftw3.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -256,9 +257,26 @@ TEST(StructureFactorMpi, DISABLED_Timing64) {
   Field f = dec.make_field({"rho", "vx", "vy", "vz", "T"}, 1);
   for (int c = 0; c < 5; ++c) fill(f, c, g, 0, static_cast<std::uint32_t>(c), 1.0);
   const std::vector<ScalarVariable> vars{{"rho", f, 0}, {"vx", f, 1}, {"vy", f, 2}, {"vz", f, 3}, {"T", f, 4}};
+  if (world.size() == 1) {
+    // Reference: the bare serial r2c transform of the same size.
+    double* in = fftw_alloc_real(64 * 64 * 64);
+    fftw_complex* out = fftw_alloc_complex(64 * 64 * 33);
+    for (unsigned flags : {unsigned(FFTW_ESTIMATE), unsigned(FFTW_MEASURE)}) {
+      fftw_plan plan = fftw_plan_dft_r2c_3d(64, 64, 64, in, out, flags);
+      for (int i = 0; i < 64 * 64 * 64; ++i) in[i] = std::sin(0.1 * i);
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int s = 0; s < 20; ++s) fftw_execute(plan);
+      const auto t1 = std::chrono::steady_clock::now();
+      std::printf("bare fftw_execute r2c 64^3 (%s): %.2f ms\n", flags == FFTW_ESTIMATE ? "ESTIMATE" : "MEASURE ",
+                  std::chrono::duration<double, std::milli>(t1 - t0).count() / 20);
+      fftw_destroy_plan(plan);
+    }
+    fftw_free(in);
+    fftw_free(out);
+  }
   for (FftPlanning planning : {FftPlanning::kEstimate, FftPlanning::kMeasure})
     for (int full = 0; full < 2; ++full) {
-      StructureFactorParams prm{.pairs = {{"rho", "rho"}}, .planning = planning};
+      StructureFactorParams prm{.pairs = {{"rho", "rho"}}, .batch_size = 10, .planning = planning};
       if (full)
         prm.pairs = {{"rho", "rho"}, {"vx", "vx"}, {"vy", "vy"}, {"vz", "vz"}, {"T", "T"}, {"rho", "vx"}};
       world.barrier();
@@ -271,7 +289,8 @@ TEST(StructureFactorMpi, DISABLED_Timing64) {
       world.barrier();
       auto t2 = std::chrono::steady_clock::now();
       if (world.is_root())
-        std::printf("64^3 on %d rank(s), %s, %zu variables / %zu pairs: plan %.1f ms, %.2f ms per snapshot\n",
+        std::printf("64^3 on %d rank(s), %s, %zu variables / %zu pairs, batches of 10: plan %.1f ms, "
+                    "%.2f ms per snapshot\n",
                     world.size(), planning == FftPlanning::kEstimate ? "ESTIMATE" : "MEASURE ",
                     sf.variables().size(), sf.pairs().size(),
                     std::chrono::duration<double, std::milli>(t1 - t0).count(),
