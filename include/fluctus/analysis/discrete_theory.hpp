@@ -76,7 +76,9 @@ class CollocatedTheory {
   /// direction, Δx ≤ 0, Δt ≤ 0, bad gas).
   CollocatedTheory(const LinearizedGas& gas, const SchemeParams& params);
 
+  /// \brief The reference state and transport coefficients.
   [[nodiscard]] const LinearizedGas& gas() const noexcept { return gas_; }
+  /// \brief The discretisation parameters.
   [[nodiscard]] const SchemeParams& params() const noexcept { return params_; }
   /// \brief Number of active directions D.
   [[nodiscard]] int dimension() const noexcept { return dimension_; }
