@@ -105,6 +105,7 @@ struct DynamicStructureFactor::Impl {
                   "no pair " + std::to_string(pair) + ", mode " + std::to_string(mode) + " or lag " +
                       std::to_string(lag));
   }
+  void release() noexcept;
   void resolve(std::span<const ScalarVariable> views);
   void amplitudes(cplx* out);
   void correlate();
@@ -182,21 +183,28 @@ DynamicStructureFactor::Impl::Impl(const core::Decomposition& dec, DynamicStruct
 
   fin = fftw_alloc_complex(nlag);
   fout = fftw_alloc_complex(nlag);
-  if (!fin || !fout) throw Error(ErrorKind::kRuntime, kWhere, "cannot allocate the FFT buffers");
   // e^{+iωt}: FFTW's backward sign. ESTIMATE: a 2L+1 point plan is instant.
-  plan = fftw_plan_dft_1d(static_cast<int>(nlag), fin, fout, FFTW_BACKWARD, FFTW_ESTIMATE);
-  if (!plan) throw Error(ErrorKind::kRuntime, kWhere, "FFTW could not make a plan");
+  if (fin && fout) plan = fftw_plan_dft_1d(static_cast<int>(nlag), fin, fout, FFTW_BACKWARD, FFTW_ESTIMATE);
+  if (!plan) {
+    release();
+    throw Error(ErrorKind::kRuntime, kWhere, "cannot allocate the FFT buffers or make a plan");
+  }
 }
 
-DynamicStructureFactor::Impl::~Impl() {
+DynamicStructureFactor::Impl::~Impl() { release(); }
+
+void DynamicStructureFactor::Impl::release() noexcept {
   if (plan) fftw_destroy_plan(plan);
+  plan = nullptr;
   fftw_free(fin);
   fftw_free(fout);
+  fin = fout = nullptr;
 #if FLUCTUS_HAVE_MPI
   int finalised = 0;
   MPI_Finalized(&finalised);
   MPI_Comm c = comm.native();
-  if (!finalised && c != MPI_COMM_NULL) MPI_Comm_free(&c);
+  if (!finalised && c != MPI_COMM_NULL && c != MPI_COMM_WORLD) MPI_Comm_free(&c);
+  comm = core::Comm(MPI_COMM_NULL);
 #endif
 }
 

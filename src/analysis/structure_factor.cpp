@@ -255,6 +255,7 @@ struct StructureFactor::Impl {
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
 
+  void release() noexcept;
   void setup_slabs();
   void setup_plan();
   void setup_exchange();
@@ -312,10 +313,15 @@ StructureFactor::Impl::Impl(const core::Decomposition& dec, StructureFactorParam
   comm = core::Comm(dup);
 #endif
 
-  setup_slabs();
-  setup_plan();
-  setup_exchange();
-  setup_modes();
+  try {
+    setup_slabs();
+    setup_plan();
+    setup_exchange();
+    setup_modes();
+  } catch (...) {
+    release();
+    throw;
+  }
 
   acc.resize(pairs.size());
   for (Accumulator& a : acc) {
@@ -331,15 +337,21 @@ StructureFactor::Impl::Impl(const core::Decomposition& dec, StructureFactorParam
   resolved.assign(variables.size(), nullptr);
 }
 
-StructureFactor::Impl::~Impl() {
+StructureFactor::Impl::~Impl() { release(); }
+
+void StructureFactor::Impl::release() noexcept {
   if (plan) fftw_destroy_plan(plan);
+  plan = nullptr;
   for (fftw_complex* o : out) fftw_free(o);
+  out.clear();
   fftw_free(in);
+  in = nullptr;
 #if FLUCTUS_HAVE_MPI
   int finalised = 0;
   MPI_Finalized(&finalised);
   MPI_Comm c = comm.native();
-  if (!finalised && c != MPI_COMM_NULL) MPI_Comm_free(&c);
+  if (!finalised && c != MPI_COMM_NULL && c != MPI_COMM_WORLD) MPI_Comm_free(&c);
+  comm = core::Comm(MPI_COMM_NULL);
 #endif
 }
 
@@ -724,7 +736,6 @@ StructureFactorEstimate StructureFactor::estimate() const {
   StructureFactorEstimate e;
   e.cells_ = m.grid.cells();
   e.length_ = {m.grid.length(0), m.grid.length(1), m.grid.length(2)};
-  e.fast_dir_ = m.geo.fast_dir();
   e.pairs_ = m.pairs;
   e.snapshots_ = m.snapshots;
   e.batches_ = m.batches;

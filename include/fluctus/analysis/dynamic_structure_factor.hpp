@@ -69,9 +69,9 @@ struct DynamicStructureFactorParams {
 };
 
 /// \brief Records δÛ_a(k, t) of chosen modes every sample and accumulates
-/// their time correlations. add_sample, write, save and restore are
-/// collective over the decomposition's communicator; results are replicated
-/// on every rank and the accessors are local.
+/// their time correlations. Construction, destruction, add_sample, write,
+/// save and restore are collective over the decomposition's communicator;
+/// results are replicated on every rank and the accessors are local.
 class DynamicStructureFactor {
  public:
   /// \throws Error(kConfig) without modes or pairs, for k = 0, a nonzero mode

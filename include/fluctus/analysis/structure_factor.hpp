@@ -177,7 +177,6 @@ class StructureFactorEstimate {
 
   std::array<int, 3> cells_{1, 1, 1};
   std::array<double, 3> length_{1, 1, 1};
-  int fast_dir_ = 0;  // F: the direction whose half spectrum is stored
   std::vector<VariablePair> pairs_;
   std::int64_t snapshots_ = 0, batches_ = 0, batch_size_ = 1;
   std::vector<std::array<int, 3>> modes_;
@@ -191,7 +190,9 @@ class StructureFactorEstimate {
 /// distributed fields. Plans and buffers are made once, in the constructor
 /// (collective); add_snapshot allocates nothing after the first call per
 /// centering. Every member function is collective over the decomposition's
-/// communicator unless it says otherwise.
+/// communicator unless it says otherwise, the destructor included (it frees
+/// the accumulator's own duplicate of the communicator: destroy accumulators
+/// in the same order on every rank). The decomposition need not outlive it.
 class StructureFactor {
  public:
   /// \throws Error(kConfig) without pairs, with a name containing ',' or '/',
