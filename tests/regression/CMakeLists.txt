@@ -1,4 +1,11 @@
 # Physics observables against theory, with statistical error bars.
 fluctus_add_test(test_llns_deterministic SOURCES test_llns_deterministic.cpp LABELS regression)
-fluctus_add_test(test_llns_equilibrium SOURCES test_llns_equilibrium.cpp LABELS regression TIMEOUT 600)
+# Equilibrium S(k) vs the exact discrete theory: one CTest test per dimension
+# (each well under a minute in Release).
+add_executable(test_llns_equilibrium test_llns_equilibrium.cpp)
+target_link_libraries(test_llns_equilibrium PRIVATE fluctus_test_main)
+foreach(dim OneDimensional TwoDimensional ThreeDimensional)
+  add_test(NAME test_llns_equilibrium_${dim} COMMAND test_llns_equilibrium --gtest_filter=LlnsEquilibrium.${dim})
+  set_tests_properties(test_llns_equilibrium_${dim} PROPERTIES LABELS regression TIMEOUT 600)
+endforeach()
 fluctus_add_test(test_llns_conservation SOURCES test_llns_conservation.cpp LABELS regression)

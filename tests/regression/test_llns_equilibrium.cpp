@@ -18,6 +18,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <tuple>
 
 #include "fluctus/analysis/discrete_theory.hpp"
 #include "fluctus/analysis/structure_factor.hpp"
@@ -43,6 +45,7 @@ struct Case {
 };
 
 struct Outcome {
+  double z2 = 0;  // Σ z², for the spread of z
   int checks = 0;
   int failures = 0;
   double max_z = 0;
@@ -124,7 +127,9 @@ Outcome run(const Case& c) {
     if (!std::isfinite(expected) || !(se > 0)) return;  // a frozen (kΔx = π) density mode
     const double z = std::abs(measured - expected) / se;
     ++out.checks;
+    out.z2 += z * z;
     if (z > 4) ++out.failures;
+    if (z > 3.5 && std::getenv("FLUCTUS_VERBOSE")) std::printf("    z = %.2f %s %.5g vs %.5g se %.3g\n", z, what.c_str(), measured, expected, se);
     if (z > out.max_z) {
       out.max_z = z;
       char buf[160];
@@ -132,11 +137,22 @@ Outcome run(const Case& c) {
       out.worst = what + buf;
     }
   };
-  // Theory per stored mode (NaN where the mode has no stationary state).
+  // Theory per stored mode (NaN where the mode has no stationary state). On the
+  // Nyquist plane of the half-spectrum direction both m and −m are stored (they
+  // are one mode, complex conjugates): only one of them is checked.
+  auto wrap = [&](int m, int d) {
+    const int n = grid.cells(d);
+    int w = ((m % n) + n) % n;
+    return w > n / 2 ? w - n : w;
+  };
   std::vector<analysis::Matrix5c> theory_of(est.num_modes());
   for (std::size_t m = 0; m < est.num_modes(); ++m) {
     const auto k = est.wavevector(m);
-    if (theory.mode_kind(k) == analysis::ModeKind::kZeroMode) {
+    const auto& mo = est.mode(m);
+    const std::array<int, 3> neg{wrap(-mo[0], 0), wrap(-mo[1], 1), wrap(-mo[2], 2)};
+    const bool duplicate = neg != mo && std::make_tuple(neg[2], neg[1], neg[0]) > std::make_tuple(mo[2], mo[1], mo[0]) &&
+                           est.find(neg).second == false && est.mode(est.find(neg).first) == neg;
+    if (duplicate || theory.mode_kind(k) == analysis::ModeKind::kZeroMode) {
       theory_of[m].setConstant(std::nan(""));
       continue;
     }
@@ -177,8 +193,8 @@ Outcome run(const Case& c) {
             est.shell_standard_error(static_cast<int>(pi), sh), what);
     }
   }
-  std::printf("  %d checks over %zu modes, %lld snapshots in %lld batches: %d beyond 4 sigma; max z = %.2f (%s)\n",
-              out.checks, est.num_modes(), static_cast<long long>(est.snapshots()),
+  std::printf("  dt = %.4g; %d checks (rms z %.2f) over %zu modes, %lld snapshots in %lld batches: %d beyond 4 sigma; max z = %.2f (%s)\n",
+              dt, out.checks, std::sqrt(out.z2 / std::max(out.checks, 1)), est.num_modes(), static_cast<long long>(est.snapshots()),
               static_cast<long long>(est.batches()), out.failures, out.max_z, out.worst.c_str());
   return out;
 }
@@ -207,7 +223,7 @@ TEST(LlnsEquilibrium, TwoDimensional) {
 }
 
 TEST(LlnsEquilibrium, ThreeDimensional) {
-  // 8³ cells of ΔV = 10³.
-  expect_pass_and_broken_fail({.cells = {8, 8, 8}, .length = {80.0, 80.0, 80.0}, .cfl = 0.5,
-                               .steps = 60000, .sample_every = 5, .transport_scale = 10});
+  // 6³ cells of ΔV = 10³.
+  expect_pass_and_broken_fail({.cells = {6, 6, 6}, .length = {60.0, 60.0, 60.0}, .cfl = 0.5,
+                               .steps = 120000, .sample_every = 5, .transport_scale = 10});
 }
