@@ -2,6 +2,7 @@
 #include "fluctus/sim/component.hpp"
 #include "fluctus/sim/continuum.hpp"
 #include "fluctus/sim/noise_probe.hpp"
+#include "fluctus/sim/structure_factor_probe.hpp"
 
 namespace fluctus::sim {
 
@@ -19,6 +20,7 @@ const ComponentType* Registry::find(const std::string& name) const {
 void register_builtin_components(Registry& registry) {
   registry.add(NoiseProbe::type());
   registry.add(Continuum::type());
+  registry.add(StructureFactorProbe::type());
 }
 
 Registry builtin_registry() {

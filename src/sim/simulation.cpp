@@ -207,7 +207,7 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
   if (!units_.has_si() && (si[0] > 0 || si[1] > 0 || si[2] > 0))
     deck_.fail("units.mass_SI", "give all three of units.mass_SI, units.length_SI, units.temperature_SI, or none");
 
-  const ComponentContext ctx{deck_, *decomposition_, rng_, units_, log_, timers_};
+  const ComponentContext ctx{deck_, *decomposition_, rng_, units_, log_, timers_, &components_};
   for (const std::string& section : deck_.sections())
     if (const ComponentType* t = registry.find(section)) components_.push_back(t->make(ctx));
   if (components_.empty()) {
@@ -310,6 +310,8 @@ void Simulation::write_output() {
   file.commit();
   files_.push_back(path);
   files_.push_back(io::write_xdmf(path, decomposition_->comm()));
+  for (const auto& c : components_)
+    for (std::string& p : c->write_files(step_, time_)) files_.push_back(std::move(p));
   last_output_ = step_;
 }
 

@@ -24,6 +24,8 @@ class H5File;
 
 namespace fluctus::sim {
 
+class Component;
+
 /// \brief What a component is built from: the validated deck and the shared
 /// grid, decomposition, random numbers, units, log and timers of the run.
 struct ComponentContext {
@@ -33,6 +35,10 @@ struct ComponentContext {
   const core::UnitSystem& units;
   const core::Log& log;
   core::Timers& timers;
+  /// \brief The components built so far, in deck order (those of the sections
+  /// before this one), for diagnostics that observe a solver; the vector
+  /// outlives the component. nullptr outside a Simulation.
+  const std::vector<std::unique_ptr<Component>>* components = nullptr;
 };
 
 /// \brief A numerical fault found by a component's state check.
@@ -73,6 +79,10 @@ class Component {
   /// \brief The time step this component asks for when the deck gives run.dt = 0
   /// (e.g. from a CFL number); collective. None: no preference.
   [[nodiscard]] virtual std::optional<double> suggested_dt() const { return std::nullopt; }
+  /// \brief Writes the component's own result files (besides its output
+  /// fields) at every field output, the final state's included; collective.
+  /// Returns the paths written (rank 0's view). Most components have none.
+  virtual std::vector<std::string> write_files(std::int64_t /*step*/, double /*time*/) { return {}; }
 };
 
 /// \brief How to declare and build one kind of component.
