@@ -38,10 +38,16 @@ CollocatedRK3::CollocatedRK3(const core::Decomposition& dec, const LlnsParams& p
   for (int d = 0; d < 3; ++d) {
     active_[d] = g.active(d);
     dx_[d] = g.dx(d);
-    if (active_[d] && !dec.periodic(d))
-      throw Error(ErrorKind::kConfig, "continuum",
-                  std::string("the collocated solver supports periodic directions only so far; direction ") +
-                      "xyz"[d] + " is not periodic");
+    if (!active_[d]) continue;
+    for (int side = 0; side < 2; ++side) {
+      const FaceBoundary& b = params_.boundaries[d][side];
+      if (b.periodic() != dec.periodic(d))
+        throw Error(ErrorKind::kConfig, "continuum",
+                    std::string("direction ") + "xyz"[d] + (side ? " high" : " low") + " face: the boundary is " +
+                        (b.periodic() ? "periodic" : "not periodic") + " but the grid is " +
+                        (dec.periodic(d) ? "periodic" : "not periodic") + " there");
+      if (dec.on_domain_boundary(d, side)) any_boundary_ = true;
+    }
   }
   dV_ = g.cell_volume();
   for (int d = 0; d < 3; ++d)
@@ -152,6 +158,88 @@ void CollocatedRK3::primitives(const core::Field& U) {
   }
 }
 
+// Ghost cells of the non-periodic domain faces (docs/theory.md §2.1): ghost
+// layer g mirrors interior cell g − 1 from the face, each primitive even or odd
+// about its face value. At walls ρ and T (so P) are even and v_n odd, the
+// mirror image of the Euler equations, so the hyperbolic part stays
+// skew-adjoint next to the wall; an isothermal wall acts only through its
+// heat flux on the wall face (an odd T ghost would make P of mixed parity and
+// measurably raises the variances of T and v_x in the wall cells). Reservoirs:
+// every primitive odd about the reservoir value. Directions are done in order
+// over the full transverse extent (ghosts included), so an edge or corner
+// ghost is the composition of the reflections.
+void CollocatedRK3::fill_boundary_ghosts(core::Field& U) const {
+  const IdealGas& gas = params_.gas;
+  const double cv = gas.cv();
+  const auto& L = U.layout();
+  const core::Box& box = dec_->local_box();
+  for (int d = 0; d < 3; ++d) {
+    if (!active_[d]) continue;
+    for (int side = 0; side < 2; ++side) {
+      if (!dec_->on_domain_boundary(d, side)) continue;
+      const FaceBoundary& b = params_.boundaries[d][side];
+      // Face values and parities: X_g = 2 X_b − X_i (odd) or X_i (even).
+      const bool res = b.reservoir(), noslip = b.no_slip();
+      std::array<double, 3> vb{};
+      for (int a = 0; a < 3; ++a) vb[a] = a == d ? (res ? b.velocity[a] : 0.0) : b.velocity[a];
+      std::array<int, 3> lo{}, hi{};
+      for (int e = 0; e < 3; ++e) {
+        lo[e] = -L.ghost[e];
+        hi[e] = box.n[e] + L.ghost[e];
+      }
+      const std::ptrdiff_t sd = U.stride(d);
+      for (int g = 1; g <= kGhost; ++g) {
+        const int ig = side == 0 ? -g : box.n[d] - 1 + g;
+        const int ii = side == 0 ? g - 1 : box.n[d] - g;
+        std::array<int, 3> l0 = lo, l1 = hi;
+        l0[d] = ig;
+        l1[d] = ig + 1;
+        for (int k = l0[2]; k < l1[2]; ++k)
+          for (int j = l0[1]; j < l1[1]; ++j)
+            for (int i = l0[0]; i < l1[0]; ++i) {
+              const std::ptrdiff_t cg = U.index(i, j, k), ci = cg + (ii - ig) * sd;
+              const double r = U.component(kRho)[ci];
+              double v[3];
+              double v2 = 0;
+              for (int a = 0; a < 3; ++a) {
+                v[a] = U.component(kJx + a)[ci] / r;
+                v2 += v[a] * v[a];
+              }
+              const double T = (U.component(kEnergy)[ci] / r - 0.5 * v2) / cv;
+              const double rg = res ? 2 * b.density - r : r;
+              const double Tg = res ? 2 * b.temperature - T : T;
+              double vg2 = 0;
+              for (int a = 0; a < 3; ++a) {
+                const bool odd = a == d || noslip;
+                const double vg = odd ? 2 * vb[a] - v[a] : v[a];
+                U.component(kJx + a)[cg] = rg * vg;
+                vg2 += vg * vg;
+              }
+              U.component(kRho)[cg] = rg;
+              U.component(kEnergy)[cg] = rg * (cv * Tg + 0.5 * vg2);
+            }
+      }
+    }
+  }
+}
+
+template <int D>
+void CollocatedRK3::node_noise_factors(const std::array<int, 3>& n, std::array<double, D>& fac) const {
+  const double amp = params_.wall_noise_correction ? std::sqrt(2.0) : 1.0;
+  fac.fill(1.0);
+  const core::Box& box = dec_->local_box();
+  for (int p = 0; p < D; ++p) {
+    const int e = act_[p];
+    for (int side = 0; side < 2; ++side) {
+      if (!dec_->on_domain_boundary(e, side) || n[e] != (side == 0 ? 0 : box.n[e])) continue;
+      for (int q = 0; q < D; ++q) fac[q] *= amp;
+      if (params_.boundaries[e][side].no_slip())
+        for (int q = 0; q < D; ++q)
+          if (q != p) fac[q] = 0.0;
+    }
+  }
+}
+
 // The node part of the stress (docs/theory.md §2): T_ba = η_n [G_a v_b − (2/3) δ_ab G·v]
 // + ζ δ_ab G·v, plus the node noise on the diagonal. Nodes are the low corners
 // of the cells, one more than the cells along every active direction. D is the
@@ -185,11 +273,9 @@ void CollocatedRK3::node_stress_d(double amp_scale, double w) {
   double* out[D][D];
   for (int p = 0; p < D; ++p)
     for (int q = 0; q < D; ++q) out[p][q] = node_.component(act_[p] * 3 + act_[q]);
-  for (int k = 0; k < L.extent(2); ++k)
-    for (int j = 0; j < L.extent(1); ++j) {
-      const std::ptrdiff_t c_row = prim_.index(0, j, k), n_row = node_.index(0, j, k);
-      for (int i = 0; i < L.extent(0); ++i) {
-        const std::ptrdiff_t c0 = c_row + i, n0 = n_row + i;
+  // One node: c0 its high cell in prim_, n0 its index in node_, fac the node
+  // noise factor per diagonal (1 in the bulk; multiplying by 1 is exact).
+  auto node = [&](std::ptrdiff_t c0, std::ptrdiff_t n0, const std::array<double, D>& fac) {
         double eta_n = 0, T_n = 0;
         double G[D][D] = {};  // G[p][q] = ∂_{act p} v_{act q}
         for (int m = 0; m < kCells; ++m) {
@@ -211,9 +297,33 @@ void CollocatedRK3::node_stress_d(double amp_scale, double w) {
         // T_{b a} (flux of j_a through b-faces) = η G[a][b] + diagonal terms.
         for (int p = 0; p < D; ++p)
           for (int q = 0; q < D; ++q)
-            out[p][q][n0] = eta_n * G[q][p] + (p == q ? (zeta - 2.0 / 3.0 * eta_n) * div + phi : 0.0);
-      }
+            out[p][q][n0] = eta_n * G[q][p] + (p == q ? (zeta - 2.0 / 3.0 * eta_n) * div + fac[p] * phi : 0.0);
+  };
+  std::array<double, D> ones;
+  ones.fill(1.0);
+  for (int k = 0; k < L.extent(2); ++k)
+    for (int j = 0; j < L.extent(1); ++j) {
+      const std::ptrdiff_t c_row = prim_.index(0, j, k), n_row = node_.index(0, j, k);
+      for (int i = 0; i < L.extent(0); ++i) node(c_row + i, n_row + i, ones);
     }
+  if (!any_boundary_ || !noisy) return;
+  // Nodes on wall and reservoir planes: the noise of the image system (§2.1).
+  for (int p = 0; p < D; ++p) {
+    const int e = act_[p];
+    for (int side = 0; side < 2; ++side) {
+      if (!dec_->on_domain_boundary(e, side)) continue;
+      std::array<int, 3> l0{0, 0, 0}, l1{L.extent(0), L.extent(1), L.extent(2)};
+      l0[e] = side == 0 ? 0 : L.extent(e) - 1;
+      l1[e] = l0[e] + 1;
+      std::array<double, D> fac;
+      for (int k = l0[2]; k < l1[2]; ++k)
+        for (int j = l0[1]; j < l1[1]; ++j)
+          for (int i = l0[0]; i < l1[0]; ++i) {
+            node_noise_factors<D>({i, j, k}, fac);
+            node(prim_.index(i, j, k), node_.index(i, j, k), fac);
+          }
+    }
+  }
 }
 
 // Fluxes through every d-face of the owned cells (n_d + 1 faces along d).
@@ -250,24 +360,30 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
   }
   const double inv_nn = 1.0 / kNodes;
   const double* Tn[3] = {node_.component(d * 3 + 0), node_.component(d * 3 + 1), node_.component(d * 3 + 2)};
-  for (int k = 0; k < L.extent(2); ++k)
-    for (int j = 0; j < L.extent(1); ++j) {
-      const std::ptrdiff_t c_row = U.index(0, j, k), f_row = F.index(0, j, k), n_row = node_.index(0, j, k);
-      for (int i = 0; i < L.extent(0); ++i) {
-        const std::ptrdiff_t cp = c_row + i, cm = cp - sd, f = f_row + i, nd = n_row + i;
+  // The pieces of one face's flux: interpolated state uf, its pressure Pf, the
+  // dissipative + stochastic momentum flux tau and heat flux q (entering with
+  // a minus sign). cp: the high cell, f: the face, nd: its first node; fm, fq:
+  // factors of the momentum and heat noise (1 in the bulk; ×1 is exact).
+  struct Parts {
+    double uf[5], Pf, tau[3], qd, qn, T_f, kap_f;  // q = qd + qn (deterministic, noise)
+  };
+  auto parts = [&](std::ptrdiff_t cp, std::ptrdiff_t f, std::ptrdiff_t nd, const double* fm, double fq, Parts& o) {
+        const std::ptrdiff_t cm = cp - sd;
         // Hyperbolic flux of the fourth-order interpolated state.
-        double uf[5];
+        double* uf = o.uf;
         for (int c = 0; c < 5; ++c)
           uf[c] = (7.0 / 12.0) * (u[c][cm] + u[c][cp]) - (1.0 / 12.0) * (u[c][cm - sd] + u[c][cp + sd]);
         const double ir = 1.0 / uf[0];
         const double vf[3] = {uf[1] * ir, uf[2] * ir, uf[3] * ir};
-        const double Pf = gm1 * (uf[4] - 0.5 * uf[0] * (vf[0] * vf[0] + vf[1] * vf[1] + vf[2] * vf[2]));
-        const double vn = vf[d];
+        o.Pf = gm1 * (uf[4] - 0.5 * uf[0] * (vf[0] * vf[0] + vf[1] * vf[1] + vf[2] * vf[2]));
         // Dissipative and stochastic fluxes τ (entering with a minus sign).
         const double eta_f = 0.5 * (eta[cm] + eta[cp]), kap_f = 0.5 * (kap[cm] + kap[cp]);
         const double T_f = 0.5 * (T[cm] + T[cp]);
-        double q = kap_f * (T[cp] - T[cm]) * inv_dx;
-        double tau[3];
+        o.qd = kap_f * (T[cp] - T[cm]) * inv_dx;
+        o.qn = 0.0;
+        o.T_f = T_f;
+        o.kap_f = kap_f;
+        double* tau = o.tau;
         for (int a = 0; a < 3; ++a) {
           double node_part = 0;
           for (int m = 0; m < kNodes; ++m) node_part += Tn[a][nd + noff[m]];
@@ -275,16 +391,77 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
         }
         if (noisy) {
           const double am = amp0 * std::sqrt(2.0 * eta_f * T_f), aq = amp0 * std::sqrt(2.0 * kap_f) * T_f;
-          for (int a = 0; a < 3; ++a) tau[a] += am * (wa[a][f] + wb * wbp[a][f]);
-          q += aq * (wa[3][f] + wb * wbp[3][f]);
+          for (int a = 0; a < 3; ++a) tau[a] += (am * fm[a]) * (wa[a][f] + wb * wbp[a][f]);
+          o.qn = (aq * fq) * (wa[3][f] + wb * wbp[3][f]);
         }
-        double work = 0;
-        for (int a = 0; a < 3; ++a) work += tau[a] * 0.5 * (v[a][cm] + v[a][cp]);
-        out[0][f] = uf[1 + d];
-        for (int a = 0; a < 3; ++a) out[1 + a][f] = uf[1 + a] * vn + (a == d ? Pf : 0.0) - tau[a];
-        out[4][f] = (uf[4] + Pf) * vn - q - work;
-      }
+  };
+  // The open-face flux (bulk, periodic and reservoir faces).
+  auto open_face = [&](std::ptrdiff_t cp, std::ptrdiff_t f, std::ptrdiff_t nd, const double* fm, double fq) {
+    Parts o;
+    parts(cp, f, nd, fm, fq, o);
+    const std::ptrdiff_t cm = cp - sd;
+    const double* uf = o.uf;
+    const double vn = uf[1 + d] * (1.0 / uf[0]);
+    double work = 0;
+    for (int a = 0; a < 3; ++a) work += o.tau[a] * 0.5 * (v[a][cm] + v[a][cp]);
+    out[0][f] = uf[1 + d];
+    for (int a = 0; a < 3; ++a) out[1 + a][f] = uf[1 + a] * vn + (a == d ? o.Pf : 0.0) - o.tau[a];
+    out[4][f] = (uf[4] + o.Pf) * vn - (o.qd + o.qn) - work;
+  };
+  static constexpr double kOnes[3] = {1.0, 1.0, 1.0};
+  for (int k = 0; k < L.extent(2); ++k)
+    for (int j = 0; j < L.extent(1); ++j) {
+      const std::ptrdiff_t c_row = U.index(0, j, k), f_row = F.index(0, j, k), n_row = node_.index(0, j, k);
+      for (int i = 0; i < L.extent(0); ++i) open_face(c_row + i, f_row + i, n_row + i, kOnes, 1.0);
     }
+  if (!any_boundary_) return;
+  // Faces on the non-periodic domain faces along d (docs/theory.md §2.1).
+  const double r2 = params_.wall_noise_correction ? std::sqrt(2.0) : 1.0;
+  const core::Box& box = dec_->local_box();
+  for (int side = 0; side < 2; ++side) {
+    if (!dec_->on_domain_boundary(d, side)) continue;
+    const FaceBoundary& b = params_.boundaries[d][side];
+    // Noise factors: a stochastic flux whose deterministic counterpart is even
+    // under the reflection gets √2, an odd one 0.
+    double fm[3];
+    for (int a = 0; a < 3; ++a) fm[a] = (a == d || b.no_slip()) ? r2 : 0.0;
+    const double fq = b.isothermal() ? r2 : 0.0;
+    const int fi = side == 0 ? 0 : box.n[d];
+    std::array<int, 3> l0{0, 0, 0}, l1{L.extent(0), L.extent(1), L.extent(2)};
+    l0[d] = fi;
+    l1[d] = fi + 1;
+    for (int k = l0[2]; k < l1[2]; ++k)
+      for (int j = l0[1]; j < l1[1]; ++j)
+        for (int i = l0[0]; i < l1[0]; ++i) {
+          const std::ptrdiff_t cp = U.index(i, j, k), f = F.index(i, j, k), nd = node_.index(i, j, k);
+          if (b.reservoir()) {
+            open_face(cp, f, nd, fm, fq);
+            continue;
+          }
+          // A wall: no mass or advected flux through it by construction (the
+          // interpolated normal momentum would be 0 only up to rounding), the
+          // pressure and normal stress on it, the shear stress of a no-slip
+          // wall (none on a slip wall), the heat flux of an isothermal wall
+          // (none through an adiabatic one), and the work of the wall
+          // velocity u_w against the shear stress.
+          Parts o;
+          parts(cp, f, nd, fm, fq, o);
+          double work = 0;
+          for (int a = 0; a < 3; ++a) {
+            if (a == d) continue;
+            if (!b.no_slip()) o.tau[a] = 0.0;
+            work += o.tau[a] * b.velocity[a];
+          }
+          // Isothermal: the heat flux of the wall-face gradient 2(T_1 − T_w)/Δx
+          // (the ghosts are even in T, see fill_boundary_ghosts).
+          const double Tin = side == 0 ? T[cp] : T[cp - sd];
+          const double q = b.isothermal() ? (side == 0 ? 2.0 : -2.0) * o.kap_f * (Tin - b.temperature) * inv_dx + o.qn
+                                          : 0.0;
+          out[0][f] = 0.0;
+          for (int a = 0; a < 3; ++a) out[1 + a][f] = (a == d ? o.Pf : 0.0) - o.tau[a];
+          out[4][f] = -q - work;
+        }
+  }
 }
 
 void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double register_weight) {
@@ -364,6 +541,7 @@ void CollocatedRK3::advance(core::Field& U, double dt, std::int64_t step) {
   auto stage = [&](core::Field& S, double w, double reg) {
     auto th = Clock::now();
     dec_->exchange_halos(S);
+    if (any_boundary_) fill_boundary_ghosts(S);
     seconds_[2] += seconds_since(th);
     auto tf = Clock::now();
     rhs(S, dt, w, reg * dt);

@@ -12,6 +12,7 @@
 #include "fluctus/core/decomposition.hpp"
 #include "fluctus/core/field.hpp"
 #include "fluctus/core/rng.hpp"
+#include "fluctus/llns/boundary.hpp"
 #include "fluctus/llns/gas.hpp"
 
 namespace fluctus::llns {
@@ -37,6 +38,12 @@ struct LlnsParams {
   bool noise = true;         ///< false: deterministic Navier–Stokes, same code path
   double noise_scale = 1.0;  ///< multiplies every stochastic flux (1: physical; tests break it on purpose)
   RK3Weights weights = RK3Weights::donev();
+  /// \brief Per domain face; must be periodic exactly where the decomposition is
+  /// (inactive directions are ignored). Default: periodic everywhere.
+  Boundaries boundaries{};
+  /// \brief The √2 of the noise on wall and reservoir faces and nodes (docs/theory.md
+  /// §2.1); false drops it (a broken variant, for tests only).
+  bool wall_noise_correction = true;
 };
 
 /// \brief Time-integrated fluxes through a chosen set of faces over the last
@@ -61,12 +68,14 @@ class FluxRegister {
   std::vector<double> values_;
 };
 
-/// \brief Advances U = (ρ, j, E) on a periodic grid by the RK3 scheme of
+/// \brief Advances U = (ρ, j, E) by the RK3 scheme of
 /// docs/theory.md §2: fourth-order interpolated hyperbolic fluxes, compact
 /// heat and viscous fluxes plus the node part of the stress, stochastic fluxes
 /// on faces and nodes with discrete fluctuation–dissipation balance. Inactive
-/// directions carry no flux and no noise. Mass, momentum and energy are
-/// conserved to round-off (flux form; a face shared by two ranks computes the
+/// directions carry no flux and no noise. Non-periodic faces get walls or
+/// reservoirs by ghost cells of definite parity (docs/theory.md §2.1). Mass,
+/// momentum and energy are conserved to round-off in a periodic box (mass, and
+/// energy at adiabatic resting walls, in a closed one) (flux form; a face shared by two ranks computes the
 /// same flux on both, from the same global-id-keyed random numbers).
 class CollocatedRK3 {
  public:
@@ -92,6 +101,11 @@ class CollocatedRK3 {
  private:
   void draw_noise(std::int64_t step);
   void primitives(const core::Field& U);
+  void fill_boundary_ghosts(core::Field& U) const;
+  /// \brief Node-noise factor per active diagonal at node (local index) `n`: √2 per
+  /// wall plane it lies on; 0 on tangential diagonals at no-slip walls and reservoirs.
+  template <int D>
+  void node_noise_factors(const std::array<int, 3>& n, std::array<double, D>& fac) const;
   void rhs(const core::Field& U, double dt, double w, double register_weight);
   template <int D>
   void node_stress_d(double noise_amp_scale, double w);
@@ -115,6 +129,7 @@ class CollocatedRK3 {
   core::Field node_;   ///< node stress T_ba, component 3b + a (flux of j_a through b-faces)
   FluxRegister register_;
   std::array<double, 3> seconds_{};
+  bool any_boundary_ = false;  ///< this rank's box touches a non-periodic domain face
 };
 
 }  // namespace fluctus::llns
