@@ -31,8 +31,21 @@ from .reader import (
     read_series,
     steps,
 )
+from .structure_factor import (
+    DynamicStructureFactorData,
+    StructureFactorData,
+    read_dynamic_structure_factor,
+    read_structure_factor,
+)
 
 __version__ = "0.1.0"
+
+
+def plot_structure_factor(*args, **kwargs):
+    """Plots S(k) against |k|; see :func:`fluctus.structure_factor.plot_structure_factor`."""
+    from .structure_factor import plot_structure_factor as _plot
+
+    return _plot(*args, **kwargs)
 
 
 def plot_series(*args, **kwargs):
@@ -57,6 +70,11 @@ __all__ = [
     "fields",
     "open_run",
     "plot_series",
+    "plot_structure_factor",
+    "read_structure_factor",
+    "read_dynamic_structure_factor",
+    "StructureFactorData",
+    "DynamicStructureFactorData",
     "read_attributes",
     "read_deck",
     "read_field",
