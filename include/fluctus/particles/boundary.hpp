@@ -1,0 +1,70 @@
+/// \file boundary.hpp
+/// \brief Ballistic streaming and the domain-face boundaries of the particle fluid (PHYSICS.md §3.3).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "fluctus/core/grid.hpp"
+#include "fluctus/core/rng.hpp"
+#include "fluctus/particles/particle_store.hpp"
+
+namespace fluctus::particles {
+
+/// \brief What happens to a particle that crosses a domain face.
+enum class BoundaryKind : std::uint8_t {
+  kPeriodic,  ///< re-enters through the opposite face (both faces of a direction must be periodic)
+  kSpecular,  ///< mirror reflection: the normal velocity changes sign
+  kDiffuse,   ///< thermal wall: re-emitted from the flux-weighted Maxwellian of the wall
+};
+
+/// \brief One domain face. For a diffuse wall, `k_B_T` is the wall temperature
+/// (energy units) and `velocity` its velocity (the component along the face
+/// normal is ignored: walls do not move along their normal).
+struct FaceBoundary {
+  BoundaryKind kind = BoundaryKind::kPeriodic;
+  double k_B_T = 1.0;                       ///< k_B T_w (energy units)
+  std::array<double, 3> velocity{0, 0, 0};  ///< u_w (length/time units)
+
+  [[nodiscard]] static FaceBoundary periodic() { return {}; }
+  [[nodiscard]] static FaceBoundary specular() { return {BoundaryKind::kSpecular, 1.0, {0, 0, 0}}; }
+  [[nodiscard]] static FaceBoundary diffuse(double k_B_T, std::array<double, 3> u = {0, 0, 0}) {
+    return {BoundaryKind::kDiffuse, k_B_T, u};
+  }
+};
+
+/// \brief The six faces, face[d][side] with side 0 the low face along d.
+struct DomainBoundaries {
+  std::array<std::array<FaceBoundary, 2>, 3> face{};
+
+  /// \brief All six faces of one kind (periodic or specular).
+  [[nodiscard]] static DomainBoundaries all(FaceBoundary f) {
+    DomainBoundaries b;
+    for (auto& d : b.face) d = {f, f};
+    return b;
+  }
+  /// \brief Throws Error (kConfig) if a direction is periodic on one face only
+  /// or a diffuse wall has k_B_T <= 0.
+  void validate() const;
+};
+
+/// \brief What one streaming pass did (counts on this rank).
+struct StreamStats {
+  std::uint64_t wall_hits = 0;  ///< specular and diffuse reflections
+  std::uint64_t wraps = 0;      ///< periodic crossings
+};
+
+/// \brief Moves every particle ballistically by v dt and applies the face
+/// boundaries of the box of `cells` (wall hits happen at the exact crossing
+/// time, so a re-emitted particle flies the rest of the step with its new
+/// velocity). Diffuse re-emission (Bird 1994 §4.6; Garcia, Numerical Methods
+/// for Physics, ch. 10): normal speed σ sqrt(-2 ln U) (the Rayleigh
+/// distribution of the flux-weighted Maxwellian), tangential components
+/// u_w + σ N(0,1), σ = sqrt(k_B T_w / m). Its random numbers are keyed by
+/// (seed, RngPurpose::kBoundary, particle id, step): hit h of the step uses
+/// uniform index h (stage 0) and normals 2h, 2h+1 (stage 1).
+/// \param mass particle mass m (mass units)
+StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBoundaries& bc,
+                   double dt, double mass, const core::Rng& rng, std::uint32_t step);
+
+}  // namespace fluctus::particles

@@ -1,0 +1,100 @@
+/// \file collision_model.hpp
+/// \brief Collision models of the particle fluid, chosen by name from a small registry.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "fluctus/core/grid.hpp"
+#include "fluctus/core/rng.hpp"
+#include "fluctus/particles/particle_store.hpp"
+
+namespace fluctus::particles {
+
+/// \brief Gas and method parameters shared by the collision models (reduced units by default).
+struct DsmcParams {
+  double mass = 1.0;      ///< particle mass m (mass units)
+  double diameter = 1.0;  ///< hard-sphere diameter d (length units)
+  double n_eff = 1.0;     ///< N_ef: molecules represented by one simulation particle
+  /// \brief Initial v_r,max of every cell (length/time units). Bird's choice is a
+  /// few times the thermal speed; too small is corrected on the fly (the cell's
+  /// v_r,max is raised when a candidate pair exceeds it), too large only costs time.
+  double vr_max_init = 5.0;
+};
+
+/// \brief What one collision sweep did (counts on this rank).
+struct CollisionStats {
+  std::uint64_t candidates = 0;  ///< pairs tested
+  std::uint64_t collisions = 0;  ///< pairs accepted (each changes two particles)
+};
+
+/// \brief Everything a collision sweep reads besides the particles.
+struct CollisionContext {
+  const core::Grid& cells;  ///< the particle cells (the store is sorted on them)
+  const core::Rng& rng;
+  std::uint32_t step;       ///< time-step number (keys the random numbers)
+  double dt;                ///< time step (time units)
+};
+
+/// \brief A collision model: one virtual call per sweep over all cells, never per pair.
+class CollisionModel {
+ public:
+  virtual ~CollisionModel() = default;
+  /// \brief The registry name ("dsmc", ...).
+  [[nodiscard]] virtual std::string name() const = 0;
+  /// \brief Collides the particles of every cell for one step of length ctx.dt.
+  /// Requires store.sorted() on ctx.cells. Conserves momentum and energy per pair.
+  virtual CollisionStats collide(ParticleStore& store, const CollisionContext& ctx) = 0;
+  /// \brief Bytes of model state per cell (for the memory budget).
+  [[nodiscard]] virtual std::size_t bytes_per_cell() const = 0;
+};
+
+/// \brief Builds collision models by name; filled explicitly at start-up
+/// (register_builtin_collision_models), looked up by the name a deck gives.
+class CollisionModelRegistry {
+ public:
+  using Factory =
+      std::function<std::unique_ptr<CollisionModel>(const DsmcParams&, const core::Grid& cells)>;
+
+  /// \brief Adds a model; throws Error if `name` is already taken.
+  void add(const std::string& name, Factory factory);
+  /// \brief A new model; throws Error (kConfig) naming the known models if `name` is unknown.
+  [[nodiscard]] std::unique_ptr<CollisionModel> create(const std::string& name,
+                                                       const DsmcParams& params,
+                                                       const core::Grid& cells) const;
+  [[nodiscard]] bool contains(const std::string& name) const { return factories_.count(name) != 0; }
+  /// \brief Registered names, sorted.
+  [[nodiscard]] std::vector<std::string> names() const;
+
+ private:
+  std::map<std::string, Factory> factories_;
+};
+
+/// \brief Registers the built-in models: "dsmc" (NtcHardSphere).
+void register_builtin_collision_models(CollisionModelRegistry& registry);
+
+/// \brief Gives a pair of equal-mass particles a new relative velocity of the same
+/// magnitude along the direction (cos θ, φ) — isotropic when cos θ is uniform on
+/// [-1, 1] and φ on [0, 2π) — keeping the centre-of-mass velocity: momentum and
+/// energy are conserved up to round-off (Bird 1994 §2.4).
+/// \param v1,v2 the two velocities (length/time units), overwritten
+inline void scatter_isotropic(double* v1, double* v2, double cos_theta, double phi) {
+  const double g[3] = {v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]};
+  const double g_mag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  const double sin_theta = std::sqrt(std::fmax(0.0, 1.0 - cos_theta * cos_theta));
+  const double h[3] = {g_mag * sin_theta * std::cos(phi), g_mag * sin_theta * std::sin(phi),
+                       g_mag * cos_theta};
+  for (int d = 0; d < 3; ++d) {
+    const double cm = 0.5 * (v1[d] + v2[d]);
+    v1[d] = cm + 0.5 * h[d];
+    v2[d] = cm - 0.5 * h[d];
+  }
+}
+
+}  // namespace fluctus::particles

@@ -1,0 +1,50 @@
+/// \file ntc_hard_sphere.hpp
+/// \brief Bird's no-time-counter DSMC collisions of hard spheres (registry name "dsmc").
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fluctus/particles/collision_model.hpp"
+
+namespace fluctus::particles {
+
+/// \brief No-time-counter hard-sphere collisions within cells (Bird 1994;
+/// Alexander & Garcia, Computers in Physics 11:588, 1997; PHYSICS.md §3.1).
+///
+/// In cell c (volume V_c, N_c particles) the sweep tests
+/// M_c = N_c (N_c − 1) N_ef π d² v_r,max Δt / (2 V_c) + r_c candidate pairs,
+/// floor(M_c) of them, carrying the remainder r_c to the next step as Bird does.
+/// A pair is accepted with probability v_r / v_r,max and then scattered
+/// isotropically (scatter_isotropic). v_r,max is kept per cell and raised to
+/// any candidate's v_r that exceeds it (before the acceptance test).
+///
+/// Pairs are drawn by position within the cell's id-ordered range, and every
+/// random number is keyed by (seed, RngPurpose::kCollision, global cell id,
+/// step): candidate k uses Philox blocks 2k (two 32-bit words pick i and j, two
+/// form the acceptance uniform) and 2k+1 (cos θ and φ), the same bits as
+/// Rng::uniform indices 4k..4k+3. So a cell's collisions depend only on its
+/// particles, not on their storage order or the rank that owns the cell.
+class NtcHardSphere final : public CollisionModel {
+ public:
+  NtcHardSphere(const DsmcParams& params, const core::Grid& cells);
+
+  [[nodiscard]] std::string name() const override { return "dsmc"; }
+  CollisionStats collide(ParticleStore& store, const CollisionContext& ctx) override;
+  [[nodiscard]] std::size_t bytes_per_cell() const override { return 2 * sizeof(double); }
+
+  /// \brief v_r,max of every cell (length/time units).
+  [[nodiscard]] const std::vector<double>& vr_max() const { return vr_max_; }
+  /// \brief The fractional candidate count carried to the next step, per cell.
+  [[nodiscard]] const std::vector<double>& remainder() const { return remainder_; }
+  /// \brief Restores per-cell state (e.g. from a checkpoint); sizes must match the cells.
+  void set_state(std::vector<double> vr_max, std::vector<double> remainder);
+
+ private:
+  DsmcParams params_;
+  std::vector<double> vr_max_;
+  std::vector<double> remainder_;
+};
+
+}  // namespace fluctus::particles

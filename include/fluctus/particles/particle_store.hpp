@@ -1,0 +1,124 @@
+/// \file particle_store.hpp
+/// \brief Structure-of-arrays particle storage with a counting sort by cell.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "fluctus/core/grid.hpp"
+
+namespace fluctus::particles {
+
+/// \brief Maps a position to the linear id of its particle cell (x fastest,
+/// the same numbering as core::Grid::cell_id). Positions on or outside the box
+/// are clamped to the nearest cell, so a particle lying exactly on the top
+/// face after a specular reflection still has a cell.
+class CellIndexer {
+ public:
+  explicit CellIndexer(const core::Grid& cells);
+
+  [[nodiscard]] std::uint32_t cell_of(double x, double y, double z) const {
+    return static_cast<std::uint32_t>((clamp(z, 2) * n_[1] + clamp(y, 1)) * n_[0] + clamp(x, 0));
+  }
+  [[nodiscard]] std::size_t num_cells() const { return num_cells_; }
+
+ private:
+  [[nodiscard]] std::int64_t clamp(double x, int d) const {
+    // floor by truncation is exact for x >= lo; below lo the clamp takes over.
+    const double s = (x - lo_[d]) * inv_dx_[d];
+    if (!(s > 0.0)) return 0;
+    const auto i = static_cast<std::int64_t>(s);
+    return i < n_[d] ? i : n_[d] - 1;
+  }
+  std::array<double, 3> lo_{};
+  std::array<double, 3> inv_dx_{};
+  std::array<std::int64_t, 3> n_{};
+  std::size_t num_cells_ = 0;
+};
+
+/// \brief Particles as structure of arrays: position x, y, z and velocity
+/// vx, vy, vz (doubles, reduced units), a 64-bit global id (what every random
+/// number of a particle is keyed by, and the order of particles within a
+/// cell) and a species index.
+///
+/// Capacity grows geometrically and never shrinks, so a run whose particle
+/// count is steady allocates nothing per step. sort_by_cell() is a counting
+/// sort that reorders the arrays in place so that the particles of cell c are
+/// contiguous, [cell_begin(c), cell_end(c)), ordered by id within the cell.
+class ParticleStore {
+ public:
+  /// \brief Bytes held per particle slot: 6 doubles + id (8) + species (1) +
+  /// the sort's one 32-bit key (cell, then destination) = 61 B.
+  static constexpr std::size_t kBytesPerSlot = 6 * sizeof(double) + sizeof(std::uint64_t) +
+                                               sizeof(std::uint8_t) + sizeof(std::uint32_t);
+
+  ParticleStore() = default;
+  /// \param num_cells number of sorting cells (offsets are kept for each)
+  explicit ParticleStore(std::size_t num_cells);
+
+  [[nodiscard]] std::size_t size() const { return size_; }
+  [[nodiscard]] std::size_t capacity() const { return x_[0].size(); }
+  [[nodiscard]] std::size_t num_cells() const { return num_cells_; }
+  /// \brief Makes room for `n` particles without changing size().
+  void reserve(std::size_t n);
+  /// \brief Sets size() to n (new slots zero, id 0): for filling arrays directly.
+  void resize(std::size_t n);
+  void clear() {
+    size_ = 0;
+    sorted_ = false;
+  }
+  /// \brief Appends one particle; returns its index. Invalidates the sort.
+  std::size_t add(const std::array<double, 3>& position, const std::array<double, 3>& velocity,
+                  std::uint64_t id, std::uint8_t species = 0);
+  /// \brief Removes particle i by moving the last one into its slot. Invalidates the sort.
+  void remove(std::size_t i);
+
+  /// \brief Position component d (0..2) of every particle (length units).
+  [[nodiscard]] double* x(int d) { return x_[static_cast<std::size_t>(d)].data(); }
+  [[nodiscard]] const double* x(int d) const { return x_[static_cast<std::size_t>(d)].data(); }
+  /// \brief Velocity component d (0..2) of every particle (length/time units).
+  [[nodiscard]] double* v(int d) { return v_[static_cast<std::size_t>(d)].data(); }
+  [[nodiscard]] const double* v(int d) const { return v_[static_cast<std::size_t>(d)].data(); }
+  [[nodiscard]] std::uint64_t* id() { return id_.data(); }
+  [[nodiscard]] const std::uint64_t* id() const { return id_.data(); }
+  [[nodiscard]] std::uint8_t* species() { return species_.data(); }
+  [[nodiscard]] const std::uint8_t* species() const { return species_.data(); }
+
+  /// \brief Counting sort by cell (stable), then by id within each cell;
+  /// reorders every array in place (cycle-leader permutation: no second copy
+  /// of the particles). O(N + cells), allocation-free once capacity is reached.
+  void sort_by_cell(const CellIndexer& indexer);
+  /// \brief True if the cell ranges are valid (no particle added, removed or moved since the sort).
+  [[nodiscard]] bool sorted() const { return sorted_; }
+  /// \brief Marks the cell ranges stale (call after moving particles).
+  void invalidate_sort() { sorted_ = false; }
+  /// \brief First particle of cell c (valid while sorted()).
+  [[nodiscard]] std::uint32_t cell_begin(std::size_t c) const { return offsets_[c]; }
+  /// \brief One past the last particle of cell c (valid while sorted()).
+  [[nodiscard]] std::uint32_t cell_end(std::size_t c) const { return offsets_[c + 1]; }
+  [[nodiscard]] std::uint32_t cell_count(std::size_t c) const { return offsets_[c + 1] - offsets_[c]; }
+
+  /// \brief Memory held per particle, in bytes: every per-particle array at its
+  /// capacity (kBytesPerSlot each) plus the per-cell sort arrays (two 32-bit
+  /// words per cell), divided by size(). Per-cell state of a collision model
+  /// is counted by the model (CollisionModel::bytes_per_cell).
+  [[nodiscard]] double bytes_per_particle() const;
+
+ private:
+  void grow(std::size_t n);
+
+  std::array<std::vector<double>, 3> x_;
+  std::array<std::vector<double>, 3> v_;
+  std::vector<std::uint64_t> id_;
+  std::vector<std::uint8_t> species_;
+  std::vector<std::uint32_t> key_;  // sort scratch: cell of a particle, then its destination
+  std::vector<std::uint32_t> offsets_;  // num_cells + 1
+  std::vector<std::uint32_t> cursor_;   // num_cells, the scatter positions
+  std::size_t size_ = 0;
+  std::size_t num_cells_ = 0;
+  bool sorted_ = false;
+};
+
+}  // namespace fluctus::particles

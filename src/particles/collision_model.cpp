@@ -1,0 +1,41 @@
+/// \file collision_model.cpp
+/// \brief The collision model registry and its built-in entries.
+#include "fluctus/particles/collision_model.hpp"
+
+#include "fluctus/core/error.hpp"
+#include "fluctus/particles/ntc_hard_sphere.hpp"
+
+namespace fluctus::particles {
+
+void CollisionModelRegistry::add(const std::string& name, Factory factory) {
+  if (!factory) throw Error("CollisionModelRegistry::add: empty factory for '" + name + "'");
+  if (!factories_.emplace(name, std::move(factory)).second)
+    throw Error("CollisionModelRegistry::add: collision model '" + name + "' registered twice");
+}
+
+std::unique_ptr<CollisionModel> CollisionModelRegistry::create(const std::string& name,
+                                                               const DsmcParams& params,
+                                                               const core::Grid& cells) const {
+  const auto it = factories_.find(name);
+  if (it == factories_.end()) {
+    std::string known;
+    for (const auto& [n, f] : factories_) known += (known.empty() ? "" : ", ") + n;
+    throw Error(ErrorKind::kConfig, "particles.collision_model",
+                "unknown collision model '" + name + "' (known: " + known + ")");
+  }
+  return it->second(params, cells);
+}
+
+std::vector<std::string> CollisionModelRegistry::names() const {
+  std::vector<std::string> out;
+  for (const auto& [n, f] : factories_) out.push_back(n);
+  return out;
+}
+
+void register_builtin_collision_models(CollisionModelRegistry& registry) {
+  registry.add("dsmc", [](const DsmcParams& p, const core::Grid& cells) {
+    return std::make_unique<NtcHardSphere>(p, cells);
+  });
+}
+
+}  // namespace fluctus::particles

@@ -1,0 +1,85 @@
+/// \file dsmc.cpp
+/// \brief The DSMC step: stream, sort, collide.
+#include "fluctus/particles/dsmc.hpp"
+
+#include "fluctus/core/error.hpp"
+
+namespace fluctus::particles {
+
+core::Grid refine(const core::Grid& hydro, std::array<int, 3> factor) {
+  std::array<int, 3> n{};
+  std::array<double, 3> len{}, org{};
+  for (int d = 0; d < 3; ++d) {
+    const auto u = static_cast<std::size_t>(d);
+    if (factor[u] < 1) throw Error(ErrorKind::kConfig, "particles.refinement", "factors must be >= 1");
+    n[u] = hydro.active(d) ? hydro.cells(d) * factor[u] : 1;
+    len[u] = hydro.length(d);
+    org[u] = hydro.origin(d);
+  }
+  return core::Grid(n, len, org);
+}
+
+ParticleTotals totals(const ParticleStore& store, double mass) {
+  ParticleTotals t;
+  const double* vx = store.v(0);
+  const double* vy = store.v(1);
+  const double* vz = store.v(2);
+  double px = 0, py = 0, pz = 0, e = 0;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    px += vx[i];
+    py += vy[i];
+    pz += vz[i];
+    e += vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
+  }
+  t.momentum = {mass * px, mass * py, mass * pz};
+  t.kinetic_energy = 0.5 * mass * e;
+  t.count = store.size();
+  return t;
+}
+
+Dsmc::Dsmc(const core::Grid& cells, const DomainBoundaries& bc, const DsmcParams& params,
+           std::unique_ptr<CollisionModel> model, const core::Rng& rng)
+    : cells_(cells),
+      bc_(bc),
+      params_(params),
+      model_(std::move(model)),
+      rng_(rng),
+      indexer_(cells),
+      store_(static_cast<std::size_t>(cells.num_cells())) {
+  bc_.validate();
+  if (!(params.mass > 0.0)) throw Error(ErrorKind::kConfig, "particles", "mass must be positive");
+}
+
+StreamStats Dsmc::stream(double dt) {
+  return particles::stream(store_, cells_, bc_, dt, params_.mass, rng_,
+                           static_cast<std::uint32_t>(step_));
+}
+
+void Dsmc::sort() { store_.sort_by_cell(indexer_); }
+
+CollisionStats Dsmc::collide(double dt) {
+  if (!model_) return {};
+  const CollisionContext ctx{cells_, rng_, static_cast<std::uint32_t>(step_), dt};
+  const CollisionStats s = model_->collide(store_, ctx);
+  total_.candidates += s.candidates;
+  total_.collisions += s.collisions;
+  return s;
+}
+
+CollisionStats Dsmc::step(double dt) {
+  stream(dt);
+  sort();
+  const CollisionStats s = collide(dt);
+  ++step_;
+  return s;
+}
+
+double Dsmc::bytes_per_particle() const {
+  if (store_.size() == 0) return 0.0;
+  const double model_bytes =
+      model_ ? static_cast<double>(model_->bytes_per_cell()) * static_cast<double>(cells_.num_cells())
+             : 0.0;
+  return store_.bytes_per_particle() + model_bytes / static_cast<double>(store_.size());
+}
+
+}  // namespace fluctus::particles

@@ -1,0 +1,100 @@
+/// \file ntc_hard_sphere.cpp
+/// \brief The NTC hard-sphere collision sweep.
+#include "fluctus/particles/ntc_hard_sphere.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "fluctus/core/error.hpp"
+
+namespace fluctus::particles {
+
+namespace {
+
+// Rng's open uniform of a 64-bit word, {1, 3, ..., 2^53 - 1} / 2^53 (the same
+// value Rng::uniform gives for these bits).
+inline double open_uniform(std::uint64_t w) {
+  return (static_cast<double>(w >> 12) + 0.5) * 0x1p-52;
+}
+
+// Lemire's multiply-shift: a 32-bit word to an index in [0, n); the bias is
+// below n / 2^32, negligible for the tens of particles in a cell.
+inline std::uint32_t pick(std::uint32_t w, std::uint32_t n) {
+  return static_cast<std::uint32_t>((std::uint64_t{w} * n) >> 32);
+}
+
+}  // namespace
+
+NtcHardSphere::NtcHardSphere(const DsmcParams& params, const core::Grid& cells)
+    : params_(params),
+      vr_max_(static_cast<std::size_t>(cells.num_cells()), params.vr_max_init),
+      remainder_(static_cast<std::size_t>(cells.num_cells()), 0.0) {
+  if (!(params.mass > 0.0) || !(params.diameter > 0.0) || !(params.n_eff > 0.0) ||
+      !(params.vr_max_init > 0.0))
+    throw Error(ErrorKind::kConfig, "particles.dsmc",
+                "mass, diameter, n_eff and vr_max_init must be positive");
+}
+
+void NtcHardSphere::set_state(std::vector<double> vr_max, std::vector<double> remainder) {
+  if (vr_max.size() != vr_max_.size() || remainder.size() != remainder_.size())
+    throw Error("NtcHardSphere::set_state: per-cell arrays do not match the cells");
+  vr_max_ = std::move(vr_max);
+  remainder_ = std::move(remainder);
+}
+
+CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionContext& ctx) {
+  if (!store.sorted()) throw Error("NtcHardSphere::collide: the store is not sorted by cell");
+  if (store.num_cells() != vr_max_.size())
+    throw Error("NtcHardSphere::collide: the store's cells are not the model's cells");
+  CollisionStats stats;
+  // Candidates per cell = N (N - 1) * coeff * v_r,max (PHYSICS.md §3.1).
+  const double coeff = params_.n_eff * std::numbers::pi * params_.diameter * params_.diameter *
+                       ctx.dt / (2.0 * ctx.cells.cell_volume());
+  double* __restrict vx = store.v(0);
+  double* __restrict vy = store.v(1);
+  double* __restrict vz = store.v(2);
+  const std::size_t ncell = store.num_cells();
+  for (std::size_t c = 0; c < ncell; ++c) {
+    const std::uint32_t begin = store.cell_begin(c);
+    const std::uint32_t n = store.cell_end(c) - begin;
+    if (n < 2) continue;
+    double vr_max = vr_max_[c];
+    const double select = static_cast<double>(n) * (n - 1) * coeff * vr_max + remainder_[c];
+    const auto ncand = static_cast<std::uint32_t>(select);
+    remainder_[c] = select - ncand;
+    // Particle cell ids are the global linear cell ids of the particle grid
+    // (single rank: the store's cell index is the global id).
+    const std::uint64_t cell_id = c;
+    for (std::uint32_t k = 0; k < ncand; ++k) {
+      const auto a = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 0, 2 * k);
+      const std::uint32_t i = begin + pick(a[0], n);
+      std::uint32_t jj = pick(a[1], n - 1);
+      jj += static_cast<std::uint32_t>(begin + jj >= i);
+      const std::uint32_t j = begin + jj;
+      const double gx = vx[i] - vx[j], gy = vy[i] - vy[j], gz = vz[i] - vz[j];
+      const double vr = std::sqrt(gx * gx + gy * gy + gz * gz);
+      if (vr > vr_max) vr_max = vr;
+      const double u = open_uniform(std::uint64_t{a[2]} | (std::uint64_t{a[3]} << 32));
+      if (vr < u * vr_max) continue;
+      const auto b = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 0, 2 * k + 1);
+      const double cos_theta = 2.0 * open_uniform(std::uint64_t{b[0]} | (std::uint64_t{b[1]} << 32)) - 1.0;
+      const double phi = 2.0 * std::numbers::pi * open_uniform(std::uint64_t{b[2]} | (std::uint64_t{b[3]} << 32));
+      double v1[3] = {vx[i], vy[i], vz[i]};
+      double v2[3] = {vx[j], vy[j], vz[j]};
+      scatter_isotropic(v1, v2, cos_theta, phi);
+      vx[i] = v1[0];
+      vy[i] = v1[1];
+      vz[i] = v1[2];
+      vx[j] = v2[0];
+      vy[j] = v2[1];
+      vz[j] = v2[2];
+      ++stats.collisions;
+    }
+    vr_max_[c] = vr_max;
+    stats.candidates += ncand;
+  }
+  return stats;
+}
+
+}  // namespace fluctus::particles

@@ -1,0 +1,219 @@
+// Unit tests of the collision models: one hard-sphere scattering conserves
+// momentum and energy to 1e-14 and gives isotropic directions (mean of cos θ
+// and cos² θ, χ² of the cos θ histogram; a biased sampler fails the same
+// checks); the NTC candidate count with its carried remainder; v_r,max
+// updates; independence of the storage order; the registry.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <vector>
+
+#include "fluctus/core/error.hpp"
+#include "fluctus/core/rng.hpp"
+#include "fluctus/particles/collision_model.hpp"
+#include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/ntc_hard_sphere.hpp"
+
+namespace fluctus::particles {
+namespace {
+
+// Isotropy of a sample of cos θ: |mean| < 5 sd (sd = 1/sqrt(3M)),
+// |mean cos² − 1/3| < 5 sd (sd = sqrt(4/45 / M)), and χ² of 20 equal bins below
+// 45.3 (the 0.9995 quantile of χ² with 19 degrees of freedom).
+testing::AssertionResult isotropic(const std::vector<double>& c) {
+  const double m = static_cast<double>(c.size());
+  double s1 = 0, s2 = 0;
+  std::vector<double> bins(20, 0.0);
+  for (double x : c) {
+    s1 += x;
+    s2 += x * x;
+    bins[std::min<std::size_t>(19, static_cast<std::size_t>((x + 1.0) * 10.0))] += 1;
+  }
+  double chi2 = 0;
+  for (double b : bins) chi2 += (b - m / 20) * (b - m / 20) / (m / 20);
+  const double mean = s1 / m, mean2 = s2 / m;
+  if (std::fabs(mean) > 5 / std::sqrt(3 * m)) return testing::AssertionFailure() << "mean cos " << mean;
+  if (std::fabs(mean2 - 1.0 / 3.0) > 5 * std::sqrt(4.0 / 45.0 / m))
+    return testing::AssertionFailure() << "mean cos^2 " << mean2;
+  if (chi2 > 45.3) return testing::AssertionFailure() << "chi2 " << chi2 << " (19 dof)";
+  return testing::AssertionSuccess() << "mean " << mean << ", mean2 " << mean2 << ", chi2 " << chi2;
+}
+
+TEST(ScatterIsotropic, ConservesMomentumAndEnergyTo1e14) {
+  const core::Rng rng(5);
+  for (std::uint32_t k = 0; k < 10000; ++k) {
+    double v1[3], v2[3];
+    for (std::uint32_t d = 0; d < 3; ++d) {
+      v1[d] = 3 * rng.normal(core::RngPurpose::kTest, k, 0, 0, d) + 1.0;
+      v2[d] = 3 * rng.normal(core::RngPurpose::kTest, k, 0, 0, d + 3);
+    }
+    const double p0[3] = {v1[0] + v2[0], v1[1] + v2[1], v1[2] + v2[2]};
+    const double e0 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2] + v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2];
+    scatter_isotropic(v1, v2, 2 * rng.uniform(core::RngPurpose::kTest, k, 1, 0, 0) - 1,
+                      2 * std::numbers::pi * rng.uniform(core::RngPurpose::kTest, k, 1, 0, 1));
+    const double e1 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2] + v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2];
+    for (int d = 0; d < 3; ++d) ASSERT_NEAR(v1[d] + v2[d], p0[d], 1e-14 * std::sqrt(e0));
+    ASSERT_NEAR(e1, e0, 1e-14 * e0);
+  }
+}
+
+// A 2-particle cell with v_r,max = |g| and about 1.5 candidates per step: every
+// candidate is accepted. After each step the pair is reset to g = (0, 0, 2).
+std::vector<double> model_cos_theta(std::size_t samples) {
+  const core::Grid g({1, 1, 1}, {1.0, 1.0, 1.0});
+  DsmcParams p;
+  p.vr_max_init = 2.0;
+  // candidates = 2 * n_eff pi d^2 dt / (2 V) * vr_max = 1.5 with dt = 1.
+  p.n_eff = 1.5 / (2.0 * std::numbers::pi);
+  NtcHardSphere model(p, g);
+  ParticleStore s(1);
+  s.add({0.5, 0.5, 0.5}, {0, 0, 1}, 10);
+  s.add({0.4, 0.5, 0.5}, {0, 0, -1}, 20);
+  s.sort_by_cell(CellIndexer(g));
+  const core::Rng rng(99);
+  std::vector<double> out;
+  for (std::uint32_t step = 0; out.size() < samples; ++step) {
+    s.v(0)[0] = s.v(1)[0] = s.v(0)[1] = s.v(1)[1] = 0.0;
+    s.v(2)[0] = 1.0;
+    s.v(2)[1] = -1.0;
+    const CollisionStats st = model.collide(s, {g, rng, step, 1.0});
+    if (st.collisions == 0) continue;
+    EXPECT_EQ(st.collisions, st.candidates);
+    const double gz = s.v(2)[0] - s.v(2)[1];
+    const double gm = std::hypot(s.v(0)[0] - s.v(0)[1], s.v(1)[0] - s.v(1)[1], gz);
+    EXPECT_NEAR(gm, 2.0, 1e-14);
+    out.push_back(gz / gm);
+  }
+  return out;
+}
+
+TEST(NtcHardSphere, PostCollisionDirectionsAreIsotropic) {
+  // 40000 collisions: sd of mean cos = 0.0029.
+  const std::vector<double> c = model_cos_theta(40000);
+  EXPECT_TRUE(isotropic(c));
+  // Broken variants fail the same check: cos θ = U (forward only) and a
+  // direction uniform in θ rather than in cos θ.
+  std::vector<double> forward, uniform_theta;
+  const core::Rng rng(4);
+  for (std::uint32_t k = 0; k < 40000; ++k) {
+    const double u = rng.uniform(core::RngPurpose::kTest, k, 0, 0, 0);
+    forward.push_back(u);
+    uniform_theta.push_back(std::cos(std::numbers::pi * u));
+  }
+  EXPECT_FALSE(isotropic(forward));
+  EXPECT_FALSE(isotropic(uniform_theta));
+}
+
+TEST(NtcHardSphere, CellCollisionsConserveMomentumAndEnergy) {
+  const core::Grid g({2, 2, 2}, {2.0, 2.0, 2.0});
+  DsmcParams p;
+  p.n_eff = 0.05;
+  NtcHardSphere model(p, g);
+  ParticleStore s(8);
+  const core::Rng rng(8);
+  for (std::uint64_t k = 0; k < 400; ++k)
+    s.add({2 * rng.uniform(core::RngPurpose::kTest, k, 0, 0, 0), 2 * rng.uniform(core::RngPurpose::kTest, k, 0, 0, 1),
+           2 * rng.uniform(core::RngPurpose::kTest, k, 0, 0, 2)},
+          {rng.normal(core::RngPurpose::kTest, k, 0, 1, 0) + 0.3, rng.normal(core::RngPurpose::kTest, k, 0, 1, 1),
+           2 * rng.normal(core::RngPurpose::kTest, k, 0, 1, 2)},
+          k);
+  s.sort_by_cell(CellIndexer(g));
+  const ParticleTotals t0 = totals(s, 1.0);
+  std::uint64_t coll = 0;
+  for (std::uint32_t step = 0; step < 20; ++step) coll += model.collide(s, {g, rng, step, 0.5}).collisions;
+  EXPECT_GT(coll, 1000u);
+  const ParticleTotals t1 = totals(s, 1.0);
+  for (int d = 0; d < 3; ++d) EXPECT_NEAR(t1.momentum[d], t0.momentum[d], 1e-14 * 400 * 2);
+  EXPECT_NEAR(t1.kinetic_energy, t0.kinetic_energy, 1e-14 * t0.kinetic_energy);
+}
+
+TEST(NtcHardSphere, CandidateCountCarriesTheRemainder) {
+  // One cell, N = 7: M = 7 * 6 * n_eff pi d^2 vr_max dt / (2 V) per step, fractional.
+  const core::Grid g({1, 1, 1}, {2.0, 1.0, 1.0});
+  DsmcParams p;
+  p.n_eff = 0.013;
+  p.diameter = 1.1;
+  p.vr_max_init = 1e3;  // no pair exceeds it: v_r,max stays fixed
+  NtcHardSphere model(p, g);
+  ParticleStore s(1);
+  for (std::uint64_t k = 0; k < 7; ++k) s.add({0.1 * k, 0.5, 0.5}, {0.1 * k, 0, 0}, k);
+  s.sort_by_cell(CellIndexer(g));
+  const core::Rng rng(1);
+  const double m = 7.0 * 6.0 * p.n_eff * std::numbers::pi * 1.21 * 1e3 * 0.01 / (2.0 * 2.0);
+  std::uint64_t total = 0;
+  for (std::uint32_t step = 0; step < 1000; ++step) {
+    const CollisionStats st = model.collide(s, {g, rng, step, 0.01});
+    EXPECT_TRUE(st.candidates == static_cast<std::uint64_t>(std::floor(m)) ||
+                st.candidates == static_cast<std::uint64_t>(std::floor(m)) + 1);
+    total += st.candidates;
+  }
+  EXPECT_NEAR(static_cast<double>(total), 1000 * m, 1.0);
+  EXPECT_NEAR(model.remainder()[0], 1000 * m - static_cast<double>(total), 1e-9);
+  EXPECT_EQ(model.vr_max()[0], 1e3);
+}
+
+TEST(NtcHardSphere, VrMaxRisesToTheLargestCandidate) {
+  const core::Grid g({1, 1, 1}, {1.0, 1.0, 1.0});
+  DsmcParams p;
+  p.vr_max_init = 0.1;
+  p.n_eff = 1.0;
+  NtcHardSphere model(p, g);
+  ParticleStore s(1);
+  s.add({0.5, 0.5, 0.5}, {3.0, 0, 0}, 0);
+  s.add({0.5, 0.5, 0.5}, {-1.0, 0, 0}, 1);
+  s.sort_by_cell(CellIndexer(g));
+  const core::Rng rng(1);
+  for (std::uint32_t step = 0; step < 200; ++step) (void)model.collide(s, {g, rng, step, 0.5});
+  EXPECT_DOUBLE_EQ(model.vr_max()[0], 4.0);  // |g| of the only pair, never changed by collisions
+}
+
+TEST(NtcHardSphere, ResultDoesNotDependOnStorageOrder) {
+  const core::Grid g({3, 1, 1}, {3.0, 1.0, 1.0});
+  DsmcParams p;
+  p.n_eff = 0.2;
+  const core::Rng rng(21);
+  std::map<std::uint64_t, std::array<double, 3>> result[2];
+  for (int variant = 0; variant < 2; ++variant) {
+    ParticleStore s(3);
+    for (int q = 0; q < 60; ++q) {
+      const std::uint64_t k = variant == 0 ? q : 59 - q;
+      s.add({3 * rng.uniform(core::RngPurpose::kTest, k, 0, 0, 0), 0.5, 0.5},
+            {rng.normal(core::RngPurpose::kTest, k, 0, 1, 0), rng.normal(core::RngPurpose::kTest, k, 0, 1, 1),
+             rng.normal(core::RngPurpose::kTest, k, 0, 1, 2)},
+            k);
+    }
+    s.sort_by_cell(CellIndexer(g));
+    NtcHardSphere model(p, g);
+    for (std::uint32_t step = 0; step < 5; ++step) (void)model.collide(s, {g, rng, step, 1.0});
+    for (std::size_t i = 0; i < s.size(); ++i) result[variant][s.id()[i]] = {s.v(0)[i], s.v(1)[i], s.v(2)[i]};
+  }
+  EXPECT_EQ(result[0], result[1]);
+}
+
+TEST(CollisionModelRegistry, CreatesBuiltinsByNameAndRejectsUnknown) {
+  CollisionModelRegistry reg;
+  register_builtin_collision_models(reg);
+  EXPECT_EQ(reg.names(), std::vector<std::string>{"dsmc"});
+  const core::Grid g({2, 2, 2}, {1.0, 1.0, 1.0});
+  const auto m = reg.create("dsmc", DsmcParams{}, g);
+  EXPECT_EQ(m->name(), "dsmc");
+  EXPECT_EQ(m->bytes_per_cell(), 16u);
+  try {
+    (void)reg.create("vss", DsmcParams{}, g);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kConfig);
+    EXPECT_NE(std::string(e.what()).find("known: dsmc"), std::string::npos);
+  }
+  EXPECT_THROW(register_builtin_collision_models(reg), Error);
+  ParticleStore unsorted(8);
+  const core::Rng rng(1);
+  auto model = reg.create("dsmc", DsmcParams{}, g);
+  EXPECT_THROW((void)model->collide(unsorted, {g, rng, 0, 1.0}), Error);
+}
+
+}  // namespace
+}  // namespace fluctus::particles

@@ -1,0 +1,234 @@
+// Unit tests of ParticleStore: the counting sort (every particle in its cell's
+// range, id order within a cell), that reordering keeps each particle's values
+// together, capacity without per-step allocation, the initial Maxwellian and
+// the sampled hydrodynamic fields. The checks are functions returning an
+// AssertionResult, and each is shown to reject a deliberately corrupted store.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <tuple>
+#include <vector>
+
+#include "fluctus/core/rng.hpp"
+#include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/initial_state.hpp"
+#include "fluctus/particles/particle_store.hpp"
+#include "fluctus/particles/sampling.hpp"
+
+namespace fluctus::particles {
+namespace {
+
+using Values = std::tuple<double, double, double, double, double, double, int>;
+
+std::map<std::uint64_t, Values> by_id(const ParticleStore& s) {
+  std::map<std::uint64_t, Values> m;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    m[s.id()[i]] = {s.x(0)[i], s.x(1)[i], s.x(2)[i], s.v(0)[i], s.v(1)[i], s.v(2)[i], s.species()[i]};
+  return m;
+}
+
+// Every particle lies in its cell's range, ranges tile [0, N), ids increase within a cell.
+testing::AssertionResult sorted_by_cell(const ParticleStore& s, const CellIndexer& idx) {
+  if (s.cell_begin(0) != 0 || s.cell_end(s.num_cells() - 1) != s.size())
+    return testing::AssertionFailure() << "cell ranges do not cover the particles";
+  for (std::size_t c = 0; c < s.num_cells(); ++c) {
+    if (s.cell_begin(c) > s.cell_end(c)) return testing::AssertionFailure() << "cell " << c << " has a negative range";
+    for (std::uint32_t p = s.cell_begin(c); p < s.cell_end(c); ++p) {
+      if (idx.cell_of(s.x(0)[p], s.x(1)[p], s.x(2)[p]) != c)
+        return testing::AssertionFailure() << "particle " << p << " (id " << s.id()[p] << ") is not in cell " << c;
+      if (p > s.cell_begin(c) && s.id()[p] <= s.id()[p - 1])
+        return testing::AssertionFailure() << "ids not increasing in cell " << c << " at " << p;
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+testing::AssertionResult same_particles(const std::map<std::uint64_t, Values>& before, const ParticleStore& s) {
+  const auto after = by_id(s);
+  if (after.size() != before.size() || after.size() != s.size())
+    return testing::AssertionFailure() << "particle count or ids changed";
+  for (const auto& [id, v] : before) {
+    const auto it = after.find(id);
+    if (it == after.end()) return testing::AssertionFailure() << "id " << id << " lost";
+    if (it->second != v) return testing::AssertionFailure() << "values of id " << id << " changed";
+  }
+  return testing::AssertionSuccess();
+}
+
+// A box of 5 x 4 x 3 cells with particles of scrambled ids at random places.
+struct Fixture {
+  core::Grid grid{{5, 4, 3}, {5.0, 2.0, 6.0}, {-1.0, 0.5, 2.0}};
+  CellIndexer idx{grid};
+  ParticleStore store{static_cast<std::size_t>(grid.num_cells())};
+  core::Rng rng{2024};
+
+  void fill(std::size_t n) {
+    for (std::size_t p = 0; p < n; ++p) {
+      std::array<double, 3> x{}, v{};
+      for (int d = 0; d < 3; ++d) {
+        x[d] = grid.origin(d) + grid.length(d) * rng.uniform(core::RngPurpose::kTest, p, 0, 0, d);
+        v[d] = rng.normal(core::RngPurpose::kTest, p, 0, 1, d);
+      }
+      // Ids in a scrambled order (a bijection of [0, n) for odd multipliers mod 2^k >= n).
+      store.add(x, v, (p * 2654435761u) % 4096u, static_cast<std::uint8_t>(p % 3));
+    }
+  }
+};
+
+TEST(ParticleStore, CountingSortPutsEveryParticleInItsCellOrderedById) {
+  Fixture f;
+  f.fill(1000);
+  const auto before = by_id(f.store);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_TRUE(f.store.sorted());
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  EXPECT_TRUE(same_particles(before, f.store));
+  std::size_t total = 0;
+  for (std::size_t c = 0; c < f.store.num_cells(); ++c) total += f.store.cell_count(c);
+  EXPECT_EQ(total, 1000u);
+}
+
+TEST(ParticleStore, SortAfterMovingKeepsOrderAndValues) {
+  Fixture f;
+  f.fill(2000);
+  f.store.sort_by_cell(f.idx);
+  // Move everyone (periodically) a little: most stay, some change cells; the
+  // re-sort must merge arrivals into id order.
+  for (int rep = 0; rep < 5; ++rep) {
+    for (std::size_t i = 0; i < f.store.size(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        double& x = f.store.x(d)[i];
+        x += 0.3 * f.store.v(d)[i];
+        const double lo = f.grid.origin(d), len = f.grid.length(d);
+        x = lo + std::fmod(std::fmod(x - lo, len) + len, len);
+        if (x >= lo + len) x = lo;
+      }
+    const auto before = by_id(f.store);
+    f.store.sort_by_cell(f.idx);
+    EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+    EXPECT_TRUE(same_particles(before, f.store));
+  }
+}
+
+TEST(ParticleStore, ChecksRejectCorruptedStores) {
+  // The checks above must be able to fail: swap one particle's velocity, put a
+  // particle in the wrong range, break the id order.
+  Fixture f;
+  f.fill(500);
+  const auto before = by_id(f.store);
+  f.store.sort_by_cell(f.idx);
+  ASSERT_TRUE(sorted_by_cell(f.store, f.idx));
+  std::swap(f.store.v(1)[3], f.store.v(1)[400]);
+  EXPECT_FALSE(same_particles(before, f.store));
+  std::swap(f.store.v(1)[3], f.store.v(1)[400]);
+  ASSERT_TRUE(same_particles(before, f.store));
+  // Two particles of different cells exchange positions: the cell check fails.
+  std::size_t a = f.store.cell_begin(0), b = f.store.cell_begin(f.store.num_cells() - 1);
+  std::swap(f.store.x(0)[a], f.store.x(0)[b]);
+  EXPECT_FALSE(sorted_by_cell(f.store, f.idx));
+  std::swap(f.store.x(0)[a], f.store.x(0)[b]);
+  // Two particles of one cell exchange ids: the order check fails.
+  std::size_t c = 0;
+  while (f.store.cell_count(c) < 2) ++c;
+  std::swap(f.store.id()[f.store.cell_begin(c)], f.store.id()[f.store.cell_begin(c) + 1]);
+  EXPECT_FALSE(sorted_by_cell(f.store, f.idx));
+}
+
+TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
+  Fixture f;
+  f.store.reserve(3000);
+  f.fill(3000);
+  const double* before = f.store.x(0);
+  f.store.sort_by_cell(f.idx);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_EQ(f.store.x(0), before);  // sorting allocates nothing
+  EXPECT_EQ(ParticleStore::kBytesPerSlot, 61u);
+  // 61 B per slot + 4 B offsets (61 of them) and 4 B cursors (60) for 60 cells, capacity == size.
+  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 61 + 4.0 * 60) / 3000.0, 1e-12);
+  f.store.remove(0);
+  EXPECT_EQ(f.store.size(), 2999u);
+  EXPECT_FALSE(f.store.sorted());
+}
+
+TEST(ParticleStore, CellIndexerClampsTheBoxFaces) {
+  const core::Grid g({4, 2, 1}, {4.0, 1.0, 1.0});
+  const CellIndexer idx(g);
+  EXPECT_EQ(idx.cell_of(0.0, 0.0, 0.0), 0u);
+  EXPECT_EQ(idx.cell_of(3.999, 0.99, 0.5), 7u);
+  EXPECT_EQ(idx.cell_of(4.0, 1.0, 1.0), 7u);    // on the top faces
+  EXPECT_EQ(idx.cell_of(-1e-300, 0.5, 0.5), 4u);  // just below the low face
+  EXPECT_EQ(idx.cell_of(1.5, 0.2, 0.0), 1u);
+}
+
+TEST(InitialState, MaxwellianHasTheAskedMomentsAndIsReproducible) {
+  const core::Grid g({10, 10, 10}, {10.0, 10.0, 10.0});
+  const core::Rng rng(7);
+  ParticleStore s(g.num_cells());
+  MaxwellianInit init;
+  init.particles_per_cell = 20;
+  init.k_B_T = 2.0;
+  init.velocity = {0.5, -1.0, 0.0};
+  const double m = 2.0;
+  ASSERT_EQ(init_maxwellian(s, g, init, m, rng), 20000u);
+  // 2e4 samples per component: mean to sigma/sqrt(N) = 0.007, variance to sqrt(2/N) = 1%.
+  for (int d = 0; d < 3; ++d) {
+    double sum = 0, sum2 = 0, xs = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      sum += s.v(d)[i];
+      xs += s.x(d)[i];
+    }
+    const double mean = sum / s.size();
+    for (std::size_t i = 0; i < s.size(); ++i) sum2 += (s.v(d)[i] - mean) * (s.v(d)[i] - mean);
+    EXPECT_NEAR(mean, init.velocity[d], 5 * std::sqrt(init.k_B_T / m / s.size()));
+    EXPECT_NEAR(sum2 / s.size(), init.k_B_T / m, 5 * std::sqrt(2.0 / s.size()) * init.k_B_T / m);
+    EXPECT_NEAR(xs / s.size(), 5.0, 5 * 10.0 / std::sqrt(12.0 * s.size()));
+  }
+  ParticleStore t(g.num_cells());
+  init_maxwellian(t, g, init, m, rng);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    ASSERT_EQ(s.v(2)[i], t.v(2)[i]);
+    ASSERT_EQ(s.x(1)[i], t.x(1)[i]);
+  }
+}
+
+TEST(Sampling, CellSumsOfKnownParticles) {
+  const core::Grid g({2, 1, 1}, {2.0, 1.0, 0.5});  // cell volume 0.5
+  ParticleStore s(2);
+  s.add({0.2, 0.5, 0.1}, {1.0, 0.0, 0.0}, 0);
+  s.add({0.7, 0.5, 0.1}, {0.0, 2.0, 0.0}, 1);
+  s.add({1.5, 0.5, 0.1}, {1.0, 1.0, 1.0}, 2);
+  s.sort_by_cell(CellIndexer(g));
+  core::Field f = make_hydro_field(g);
+  const double m = 2.0, neff = 3.0, w = neff * m / 0.5;
+  sample_hydro(s, g, m, neff, f);
+  EXPECT_DOUBLE_EQ(f(0, 0, 0, 0), 2 * w);
+  EXPECT_DOUBLE_EQ(f(1, 0, 0, 0), w * 1.0);
+  EXPECT_DOUBLE_EQ(f(2, 0, 0, 0), w * 2.0);
+  EXPECT_DOUBLE_EQ(f(3, 0, 0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(f(4, 0, 0, 0), 0.5 * w * 5.0);
+  EXPECT_DOUBLE_EQ(f(0, 1, 0, 0), w);
+  EXPECT_DOUBLE_EQ(f(4, 1, 0, 0), 0.5 * w * 3.0);
+  HydroSampler h(g, m, neff);
+  h.accumulate(s);
+  s.v(0)[0] = 3.0;  // particle id 0 stays first in cell 0
+  h.accumulate(s);
+  EXPECT_EQ(h.samples(), 2);
+  const core::Field a = h.average();
+  EXPECT_DOUBLE_EQ(a(1, 0, 0, 0), w * 2.0);
+  EXPECT_DOUBLE_EQ(h.mean_count(0), 2.0);
+  EXPECT_DOUBLE_EQ(h.mean_count(1), 1.0);
+}
+
+TEST(Refine, RefinesActiveDirectionsOnly) {
+  const core::Grid hydro({8, 4, 1}, {8.0, 4.0, 1.0}, {1.0, 0.0, 0.0});
+  const core::Grid p = refine(hydro, {2, 3, 4});
+  EXPECT_EQ(p.cells(), (std::array<int, 3>{16, 12, 1}));
+  EXPECT_DOUBLE_EQ(p.origin(0), 1.0);
+  EXPECT_DOUBLE_EQ(p.length(2), 1.0);
+}
+
+}  // namespace
+}  // namespace fluctus::particles
