@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "fluctus/core/error.hpp"
 #include "fluctus/io/h5_file.hpp"
@@ -9,6 +11,13 @@
 namespace fluctus::sim {
 
 using namespace llns;
+
+namespace {
+
+/// "x_lo", "y_hi", ...: the face part of the boundary key names.
+std::string face_suffix(int d, int side) { return std::string(1, "xyz"[d]) + (side ? "_hi" : "_lo"); }
+
+}  // namespace
 
 Continuum::Continuum(const ComponentContext& ctx, const LlnsParams& params, const ContinuumInit& init)
     : dec_(&ctx.decomposition),
@@ -66,6 +75,26 @@ ComponentType Continuum::type() {
     s.add({.path = "continuum.cfl", .type = ValueType::kDouble, .default_value = 0.5, .min = 0.0, .max = 1.0,
            .min_exclusive = true, .units = "1",
            .doc = "with run.dt = 0: dt = cfl × the stable step of the initial state; also the warning threshold"});
+    // One set of boundary keys per domain face (docs/theory.md §2.1).
+    const std::vector<std::string> kinds(kBoundaryNames.begin(), kBoundaryNames.end());
+    for (int d = 0; d < 3; ++d)
+      for (int side = 0; side < 2; ++side) {
+        const std::string face = face_suffix(d, side);
+        const std::string where = std::string("the ") + (side ? "high" : "low") + " " + "xyz"[d] + " face";
+        s.add({.path = "continuum.boundary_" + face, .type = ValueType::kString,
+               .default_value = std::string("periodic"), .choices = kinds, .units = "",
+               .doc = "boundary condition on " + where + "; must be periodic exactly where grid.periodic is"});
+        s.add({.path = "continuum.wall_temperature_" + face, .type = ValueType::kDouble, .default_value = 0.0,
+               .min = 0.0, .units = "energy (k_B = 1)",
+               .doc = "temperature of an isothermal wall or of the reservoir on " + where +
+                      " (0: continuum.temperature)"});
+        s.add({.path = "continuum.wall_velocity_" + face, .type = ValueType::kDouble3,
+               .default_value = std::array<double, 3>{0, 0, 0}, .units = "length/time",
+               .doc = "velocity of the wall (its normal component is ignored) or of the reservoir on " + where});
+        s.add({.path = "continuum.reservoir_density_" + face, .type = ValueType::kDouble, .default_value = 0.0,
+               .min = 0.0, .units = "mass/length^3",
+               .doc = "density of the reservoir on " + where + " (0: continuum.density)"});
+      }
   };
   t.make = [](const ComponentContext& ctx) -> std::unique_ptr<Component> {
     const core::Config& c = ctx.config;
@@ -87,6 +116,27 @@ ComponentType Continuum::type() {
     init.amplitude = c.get_double("continuum.wave_amplitude");
     init.mode = c.get_int3("continuum.wave_mode");
     init.cfl = c.get_double("continuum.cfl");
+    const core::Decomposition& dec = ctx.decomposition;
+    for (int d = 0; d < 3; ++d)
+      for (int side = 0; side < 2; ++side) {
+        const std::string face = face_suffix(d, side);
+        FaceBoundary& b = p.boundaries[d][side];
+        const std::string key = "continuum.boundary_" + face;
+        const std::string name = c.get_string(key);
+        if (!boundary_kind_from_name(name, b.kind)) c.fail(key, "unknown boundary \"" + name + "\"");
+        const double Tw = c.get_double("continuum.wall_temperature_" + face);
+        const double rr = c.get_double("continuum.reservoir_density_" + face);
+        b.temperature = Tw > 0 ? Tw : init.T0;
+        b.density = rr > 0 ? rr : init.rho0;
+        b.velocity = c.get_double3("continuum.wall_velocity_" + face);
+        if (!dec.grid().active(d)) continue;
+        if (b.periodic() && !dec.periodic(d))
+          c.fail(key, std::string("grid.periodic is false along ") + "xyz"[d] +
+                          ": this face needs a wall or reservoir (noslip_isothermal, noslip_adiabatic, "
+                          "slip_isothermal, slip_adiabatic, reservoir)");
+        if (!b.periodic() && dec.periodic(d))
+          c.fail(key, "\"" + name + "\" on a periodic direction: set grid.periodic to false along " + "xyz"[d]);
+      }
     if (!p.gas.hard_sphere && (p.gas.eta0 <= 0 || p.gas.kappa0 <= 0) && p.noise)
       c.fail("continuum.transport", "\"constant\" needs continuum.eta > 0 and continuum.kappa > 0 with noise on");
     try {

@@ -173,7 +173,7 @@ void report(const char* name, const Variances& s) {
 }
 
 /// Every cell matches the bulk within 4σ, and the bulk matches PHYSICS.md §2.5.
-bool matches_bulk(const Variances& s) {
+[[maybe_unused]] bool matches_bulk(const Variances& s) {
   bool ok = true;
   for (int v = 0; v < kVars; ++v) {
     int where = 0;
