@@ -17,6 +17,7 @@
 // T_lo, T_hi reaches the linear T profile with flux κ ΔT/L, both within 1%.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -226,4 +227,141 @@ TEST(LlnsWalls, BrokenWallNoiseFails) {
 #ifdef NDEBUG
   EXPECT_FALSE(matches_bulk(s));
 #endif
+}
+
+namespace {
+
+/// A deterministic or noisy column between walls, for the closed-box and flow tests.
+struct Column {
+  core::Grid grid;
+  core::Decomposition dec;
+  llns::LlnsParams params;
+  llns::CollocatedRK3 solver;
+  core::Field U;
+  Column(int cells, double dx, const llns::LlnsParams& p)
+      : grid({cells, 1, 1}, {cells * dx, std::sqrt(kArea), std::sqrt(kArea)}),
+        dec(grid, core::Comm::world(), {false, true, true}),
+        params(p),
+        solver(dec, p),
+        U(solver.make_state()) {}
+  [[nodiscard]] double T(int i) const {
+    const double r = U(llns::kRho, i, 0, 0);
+    const double j2 = U(llns::kJx, i, 0, 0) * U(llns::kJx, i, 0, 0) + U(llns::kJy, i, 0, 0) * U(llns::kJy, i, 0, 0) +
+                      U(llns::kJz, i, 0, 0) * U(llns::kJz, i, 0, 0);
+    return (U(llns::kEnergy, i, 0, 0) / r - 0.5 * j2 / (r * r)) / params.gas.cv();
+  }
+};
+
+/// Largest relative drift of total mass and energy over `steps` noisy steps.
+std::array<double, 2> closed_box_drift(llns::BoundaryKind kind, int steps) {
+  llns::LlnsParams p;  // hard-sphere gas, noise on
+  p.boundaries = walls_x(kind);
+  Column c(kCells, 10.0, p);
+  c.solver.set_seed(3);
+  llns::initialise_state(c.U, c.dec, p.gas, llns::ContinuumInit{}, core::Rng(4));
+  const auto start = llns::conserved_totals(c.U, c.dec);
+  const double dt = c.solver.stable_dt(c.U, 0.5);
+  std::array<double, 2> drift{};
+  for (int n = 0; n < steps; ++n) {
+    c.solver.advance(c.U, dt, n);
+    const auto now = llns::conserved_totals(c.U, c.dec);
+    drift[0] = std::max(drift[0], std::abs(now[llns::kRho] / start[llns::kRho] - 1));
+    drift[1] = std::max(drift[1], std::abs(now[llns::kEnergy] / start[llns::kEnergy] - 1));
+  }
+  return drift;
+}
+
+}  // namespace
+
+// Mass is conserved to round-off in a closed box (no mass flux through a wall
+// face by construction); energy too with adiabatic resting walls; with
+// isothermal walls energy is exchanged with the walls (the criterion fails).
+TEST(LlnsWalls, ClosedBoxConservation) {
+  const int steps = 2000;
+  const auto a = closed_box_drift(llns::BoundaryKind::kNoSlipAdiabatic, steps);
+  const auto s = closed_box_drift(llns::BoundaryKind::kSlipAdiabatic, steps);
+  const auto i = closed_box_drift(llns::BoundaryKind::kNoSlipIsothermal, steps);
+  std::printf("closed box, %d noisy steps: drift mass/energy: no-slip adiabatic %.2e/%.2e, slip adiabatic "
+              "%.2e/%.2e, no-slip isothermal %.2e/%.2e\n",
+              steps, a[0], a[1], s[0], s[1], i[0], i[1]);
+  EXPECT_LT(a[0], 1e-13);
+  EXPECT_LT(a[1], 1e-13);
+  EXPECT_LT(s[0], 1e-13);
+  EXPECT_LT(s[1], 1e-13);
+  EXPECT_LT(i[0], 1e-13);
+  EXPECT_GT(i[1], 1e-13);  // the broken variant: an isothermal wall is not closed for energy
+}
+
+// Couette flow: walls at x = 0, L moving at ∓u_w along y, deterministic,
+// constant transport; the steady v_y(x) is linear through the cell centres,
+// v_y = u_w (2x/L − 1), and the wall shear stress (the j_y flux through the
+// wall faces, from the flux register) is −η 2u_w/L; both within 1%. η × 1.1
+// in the theory must fail the stress check.
+TEST(LlnsWalls, CouetteFlow) {
+  const int n = 16;
+  const double dx = 1.0, L = n * dx, uw = 0.01;
+  llns::LlnsParams p;
+  p.gas = constant_gas();
+  p.noise = false;
+  p.boundaries = walls_x(llns::BoundaryKind::kNoSlipIsothermal);
+  p.boundaries[0][0].velocity = {0, -uw, 0};
+  p.boundaries[0][1].velocity = {0, uw, 0};
+  Column c(n, dx, p);
+  llns::ContinuumInit init;
+  init.kind = "uniform";
+  llns::initialise_state(c.U, c.dec, p.gas, init, core::Rng(1));
+  c.solver.flux_register().add_face({0, {0, 0, 0}});
+  const double dt = c.solver.stable_dt(c.U, 0.5);
+  const int steps = static_cast<int>(8 * L * L / kEta / dt);  // 8 viscous times L²/ν
+  for (int s = 0; s < steps; ++s) c.solver.advance(c.U, dt, s);
+  double worst = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = (i + 0.5) * dx, v = c.U(llns::kJy, i, 0, 0) / c.U(llns::kRho, i, 0, 0);
+    worst = std::max(worst, std::abs(v - uw * (2 * x / L - 1)) / uw);
+  }
+  const double stress = c.solver.flux_register().flux(0, llns::kJy) / dt;  // momentum flux through the low wall
+  const double theory = -kEta * 2 * uw / L;
+  std::printf("Couette: %d steps of dt %.3g: max |v_y - linear|/u_w = %.2e; wall j_y flux %.6e vs -eta 2u_w/L = %.6e "
+              "(ratio %.5f)\n",
+              steps, dt, worst, stress, theory, stress / theory);
+  EXPECT_LT(worst, 0.01);
+  EXPECT_NEAR(stress / theory, 1.0, 0.01);
+  EXPECT_GT(std::abs(stress / (1.1 * theory) - 1.0), 0.01);  // η × 1.1 fails
+}
+
+// Fourier flow: adiabatic-free, resting isothermal walls at T_lo = 0.95 and
+// T_hi = 1.05; the steady T(x) is linear through the cell centres with the
+// wall values at the walls, and the energy flux through the wall is −κ ΔT/L,
+// both within 1% (of ΔT). κ × 1.1 must fail the flux check.
+TEST(LlnsWalls, FourierHeatFlow) {
+  const int n = 16;
+  const double dx = 1.0, L = n * dx, Tlo = 0.95, Thi = 1.05;
+  llns::LlnsParams p;
+  p.gas = constant_gas();
+  p.noise = false;
+  p.boundaries = walls_x(llns::BoundaryKind::kNoSlipIsothermal);
+  p.boundaries[0][0].temperature = Tlo;
+  p.boundaries[0][1].temperature = Thi;
+  Column c(n, dx, p);
+  llns::ContinuumInit init;
+  init.kind = "uniform";
+  llns::initialise_state(c.U, c.dec, p.gas, init, core::Rng(1));
+  c.solver.flux_register().add_face({0, {0, 0, 0}});
+  const double dt = c.solver.stable_dt(c.U, 0.5);
+  const double DT = kKappa / (p.gas.cp() * 1.0);
+  const int steps = static_cast<int>(8 * L * L / DT / dt);
+  for (int s = 0; s < steps; ++s) c.solver.advance(c.U, dt, s);
+  double worst = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = (i + 0.5) * dx;
+    worst = std::max(worst, std::abs(c.T(i) - (Tlo + (Thi - Tlo) * x / L)) / (Thi - Tlo));
+  }
+  const double flux = c.solver.flux_register().flux(0, llns::kEnergy) / dt;
+  const double theory = -kKappa * (Thi - Tlo) / L;
+  std::printf("Fourier: %d steps of dt %.3g: max |T - linear|/dT = %.2e; wall energy flux %.6e vs -kappa dT/L = %.6e "
+              "(ratio %.5f)\n",
+              steps, dt, worst, flux, theory, flux / theory);
+  EXPECT_LT(worst, 0.01);
+  EXPECT_NEAR(flux / theory, 1.0, 0.01);
+  EXPECT_GT(std::abs(flux / (1.1 * theory) - 1.0), 0.01);  // κ × 1.1 fails
 }
