@@ -212,7 +212,8 @@ def plot_structure_factor(sk: StructureFactorData, pairs: Sequence[str] | None =
         a = axes[i // cols][i % cols]
         d = sk.pairs[n]
         c = d["continuum"]
-        scale = c if (ratio and c) else 1.0
+        scaled = bool(ratio and c)
+        scale = c if scaled else 1.0
         if shells:
             x, y, e = sk.shells["k_mean"], d["shell_mean"], d["shell_stderr"]
             th = d["shell_theory"]
@@ -227,7 +228,7 @@ def plot_structure_factor(sk: StructureFactorData, pairs: Sequence[str] | None =
         if c is not None:
             a.axhline(c / scale, ls="--", color="k", lw=1.0, label="continuum", zorder=1)
         a.set_xlabel("|k|")
-        a.set_ylabel(f"S({n})" + (" / continuum" if scale != 1.0 else ""))
+        a.set_ylabel(f"S({n})" + (" / continuum" if scaled else ""))
         a.grid(True, alpha=0.3)
         if i == 0:
             a.legend(fontsize="small")
