@@ -30,77 +30,96 @@ struct BoxBounds {
   std::array<double, 3> lo, hi, len;
 };
 
-// Handles a particle outside the box along d (rare branch). Loops because a
-// fast particle can cross a short direction more than once in one step.
-void apply_face(ParticleStore& s, std::size_t i, int d, const BoxBounds& b,
-                const DomainBoundaries& bc, double mass, const core::Rng& rng,
-                std::uint32_t step, std::uint32_t& hits, StreamStats& stats) {
-  const auto u = static_cast<std::size_t>(d);
-  double* x = s.x(d);
-  double* v = s.v(d);
-  for (int guard = 0; guard < 1000; ++guard) {
-    int side;
-    if (x[i] < b.lo[u]) {
-      side = 0;
-    } else if (x[i] >= b.hi[u]) {
-      side = 1;
-    } else {
-      return;
+// Re-traces the step of a particle that ended outside the box, face hit by
+// face hit in time order: back to its start-of-step position (inside the box
+// by the invariant every step keeps), then fly to the earliest face crossing,
+// apply that face, and continue with the time left. Periodic faces are
+// crossings too (the particle reappears on the opposite face), so a corner
+// hit, a fast particle that crosses a short direction several times, and a
+// diffuse re-emission that sends the particle to another wall all come out in
+// the right order.
+void trace(ParticleStore& s, std::size_t i, const BoxBounds& b, const DomainBoundaries& bc,
+           double dt, double mass, const core::Rng& rng, std::uint32_t step, StreamStats& stats) {
+  double x[3], v[3];
+  for (int d = 0; d < 3; ++d) {
+    v[d] = s.v(d)[i];
+    x[d] = s.x(d)[i] - v[d] * dt;
+    const auto u = static_cast<std::size_t>(d);
+    // The back-step can round a particle that started on a face just outside.
+    x[d] = std::fmin(std::fmax(x[d], b.lo[u]), b.hi[u]);
+  }
+  const std::uint64_t pid = s.id()[i];
+  std::uint32_t hits = 0;
+  double t_left = dt;
+  for (int guard = 0; guard < 10000; ++guard) {
+    // The earliest face crossing within t_left.
+    int dim = -1;
+    double t_hit = t_left;
+    for (int d = 0; d < 3; ++d) {
+      const auto u = static_cast<std::size_t>(d);
+      double t;
+      if (v[d] > 0.0) {
+        t = (b.hi[u] - x[d]) / v[d];
+      } else if (v[d] < 0.0) {
+        t = (b.lo[u] - x[d]) / v[d];
+      } else {
+        continue;
+      }
+      if (t < t_hit) {
+        t_hit = std::fmax(t, 0.0);
+        dim = d;
+      }
     }
+    for (int d = 0; d < 3; ++d) x[d] += v[d] * t_hit;
+    t_left -= t_hit;
+    if (dim < 0) break;
+    const auto u = static_cast<std::size_t>(dim);
+    const int side = v[dim] > 0.0 ? 1 : 0;
     const FaceBoundary& f = bc.face[u][static_cast<std::size_t>(side)];
     const double wall = side == 0 ? b.lo[u] : b.hi[u];
     switch (f.kind) {
-      case BoundaryKind::kPeriodic: {
-        // A particle more than a box length out goes round the loop again.
-        // Round-off must not bounce it between the faces: x + L can round up
-        // onto hi for x just below lo, and x - L down below lo for x just above hi.
-        if (side == 0) {
-          x[i] += b.len[u];
-          if (x[i] >= b.hi[u]) x[i] = b.lo[u];
-        } else {
-          x[i] -= b.len[u];
-          if (x[i] < b.lo[u]) x[i] = b.lo[u];
-        }
+      case BoundaryKind::kPeriodic:
+        x[dim] = side == 0 ? b.hi[u] : b.lo[u];
         ++stats.wraps;
         break;
-      }
-      case BoundaryKind::kSpecular: {
-        x[i] = 2.0 * wall - x[i];
-        v[i] = -v[i];
-        // A particle reflected exactly onto the top face stays inside [lo, hi).
-        if (x[i] >= b.hi[u]) x[i] = std::nextafter(b.hi[u], b.lo[u]);
+      case BoundaryKind::kSpecular:
+        x[dim] = wall;
+        v[dim] = -v[dim];
         ++stats.wall_hits;
         break;
-      }
       case BoundaryKind::kDiffuse: {
-        // Time since the particle crossed the wall; it flies that long with the new velocity.
-        const double t_after = v[i] != 0.0 ? (x[i] - wall) / v[i] : 0.0;
+        x[dim] = wall;
         const double sigma = std::sqrt(f.k_B_T / mass);
-        const std::uint64_t pid = s.id()[i];
         const double un = rng.uniform(core::RngPurpose::kBoundary, pid, step, 0, hits);
         const double vn = sigma * std::sqrt(-2.0 * std::log(un));
-        int m = 0;
+        std::uint32_t m = 0;
         for (int t = 0; t < 3; ++t) {
-          if (t == d) continue;
-          const double vt = f.velocity[static_cast<std::size_t>(t)] +
-                            sigma * rng.normal(core::RngPurpose::kBoundary, pid, step, 1, 2 * hits + static_cast<std::uint32_t>(m));
-          s.x(t)[i] += (vt - s.v(t)[i]) * t_after;
-          s.v(t)[i] = vt;
+          if (t == dim) continue;
+          v[t] = f.velocity[static_cast<std::size_t>(t)] +
+                 sigma * rng.normal(core::RngPurpose::kBoundary, pid, step, 1, 2 * hits + m);
           ++m;
         }
-        v[i] = side == 0 ? vn : -vn;
-        x[i] = wall + v[i] * t_after;
-        if (x[i] >= b.hi[u]) x[i] = std::nextafter(b.hi[u], b.lo[u]);
+        v[dim] = side == 0 ? vn : -vn;
         ++hits;
         ++stats.wall_hits;
-        // The tangential moves may have taken the particle out along a direction
-        // already handled: the caller re-checks all directions.
         break;
       }
     }
+    if (t_left <= 0.0) break;
   }
-  throw Error(ErrorKind::kNumerical, "particle id " + std::to_string(s.id()[i]) + ", step " + std::to_string(step),
-              "particle crossed the domain more than 1000 times in one step");
+  if (t_left > 0.0)
+    throw Error(ErrorKind::kNumerical, "particle id " + std::to_string(pid) + ", step " + std::to_string(step),
+                "particle crossed a domain face more than 10000 times in one step");
+  for (int d = 0; d < 3; ++d) {
+    const auto u = static_cast<std::size_t>(d);
+    // Keep [lo, hi): a periodic particle on the top face belongs at lo, a wall
+    // particle on it just inside.
+    if (x[d] >= b.hi[u])
+      x[d] = bc.face[u][1].kind == BoundaryKind::kPeriodic ? b.lo[u] : std::nextafter(b.hi[u], b.lo[u]);
+    if (x[d] < b.lo[u]) x[d] = b.lo[u];
+    s.x(d)[i] = x[d];
+    s.v(d)[i] = v[d];
+  }
 }
 
 }  // namespace
@@ -129,25 +148,10 @@ StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBo
     py[i] += qy[i] * dt;
     pz[i] += qz[i] * dt;
   }
-  const bool any_diffuse = [&] {
-    for (const auto& f : bc.face)
-      for (const auto& s : f)
-        if (s.kind == BoundaryKind::kDiffuse) return true;
-    return false;
-  }();
   for (std::size_t i = 0; i < n; ++i) {
     const bool out = (px[i] < b.lo[0]) | (px[i] >= b.hi[0]) | (py[i] < b.lo[1]) |
                      (py[i] >= b.hi[1]) | (pz[i] < b.lo[2]) | (pz[i] >= b.hi[2]);
-    if (!out) [[likely]] continue;
-    std::uint32_t hits = 0;
-    // A diffuse re-emission moves the tangential coordinates, so repeat until inside.
-    for (int pass = 0; pass < 100; ++pass) {
-      for (int d = 0; d < 3; ++d) apply_face(store, i, d, b, bc, mass, rng, step, hits, stats);
-      if (!any_diffuse) break;
-      const bool still = (px[i] < b.lo[0]) | (px[i] >= b.hi[0]) | (py[i] < b.lo[1]) |
-                         (py[i] >= b.hi[1]) | (pz[i] < b.lo[2]) | (pz[i] >= b.hi[2]);
-      if (!still) break;
-    }
+    if (out) [[unlikely]] trace(store, i, b, bc, dt, mass, rng, step, stats);
   }
   store.invalidate_sort();
   return stats;
