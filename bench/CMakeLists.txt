@@ -16,3 +16,8 @@ target_link_libraries(bench_halo PRIVATE fluctus::fluctus benchmark::benchmark f
 # Collocated LLNS cell-updates per second with the breakdown: `mpirun -n 2 bench/bench_llns`.
 add_executable(bench_llns bench_llns.cpp)
 target_link_libraries(bench_llns PRIVATE fluctus::fluctus benchmark::benchmark fluctus_warnings)
+
+# DSMC particle-steps per second in a closed specular box (10^5-10^7 particles, 1 rank):
+# `bench/bench_dsmc --benchmark_min_time=2`.
+add_executable(bench_dsmc bench_dsmc.cpp)
+target_link_libraries(bench_dsmc PRIVATE fluctus::fluctus benchmark::benchmark fluctus_warnings)

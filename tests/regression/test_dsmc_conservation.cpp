@@ -4,8 +4,9 @@
 // energy, must stay constant to round-off. The tolerance is a fraction of the
 // energy (momentum: of sqrt(2 m N E), the momentum scale), 2e-13, i.e.
 // 2e-17 per step; the measured drift is ~5e-15. Variants that must fail the
-// same check: diffuse walls at the gas temperature (energy exchanged with the walls), and one particle's velocity
-// changed by 1 part in 10^9 halfway through (ΔE/E ~ 2e-9/N ~ 6e-13).
+// same check: diffuse walls at the gas temperature (energy exchanged with
+// the walls), and one particle's velocity changed by 1 part in 10^9 halfway
+// through (ΔE/E ~ 2e-9/N ~ 6e-13).
 #include <gtest/gtest.h>
 
 #include <cmath>
