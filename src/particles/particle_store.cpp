@@ -1,8 +1,9 @@
 /// \file particle_store.cpp
-/// \brief ParticleStore: capacity management and the in-place counting sort.
+/// \brief ParticleStore: capacity management and the out-of-place counting sort.
 #include "fluctus/particles/particle_store.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -35,6 +36,7 @@ void ParticleStore::grow(std::size_t n) {
   id_.resize(n);
   species_.resize(n);
   key_.resize(n);
+  scratch_.resize(n);
 }
 
 void ParticleStore::reserve(std::size_t n) {
@@ -86,12 +88,26 @@ void ParticleStore::remove(std::size_t i) {
 
 namespace {
 
-// One particle's values, carried along a permutation cycle.
-struct Record {
-  double x0, x1, x2, v0, v1, v2;
-  std::uint64_t id;
-  std::uint8_t species;
-};
+// The scratch array holds doubles between sorts and raw 32/64-bit words during
+// one; memcpy is the aliasing-safe way to store other types' bits in it (it
+// compiles to a plain load/store).
+inline void put_u32(double* base, std::size_t i, std::uint32_t v) {
+  std::memcpy(reinterpret_cast<unsigned char*>(base) + 4 * i, &v, 4);
+}
+inline std::uint32_t get_u32(const double* base, std::size_t i) {
+  std::uint32_t v;
+  std::memcpy(&v, reinterpret_cast<const unsigned char*>(base) + 4 * i, 4);
+  return v;
+}
+
+// dst[p] = src[from[p]] for p < n: sequential writes, reads from the few
+// streams a cell-sorted permutation draws on (the particle's own cell, its
+// neighbours one row and one plane away).
+template <class T>
+void gather(T* __restrict dst, const T* __restrict src, const std::uint32_t* __restrict from,
+            std::size_t n) {
+  for (std::size_t p = 0; p < n; ++p) dst[p] = src[from[p]];
+}
 
 }  // namespace
 
@@ -101,23 +117,21 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
                 std::to_string(indexer.num_cells()) + " cells, the store " +
                 std::to_string(num_cells_));
   const std::size_t n = size_;
-  double* __restrict px = x(0);
-  double* __restrict py = x(1);
-  double* __restrict pz = x(2);
-  double* __restrict qx = v(0);
-  double* __restrict qy = v(1);
-  double* __restrict qz = v(2);
-  std::uint64_t* __restrict pid = id_.data();
-  std::uint8_t* __restrict psp = species_.data();
-  std::uint32_t* __restrict key = key_.data();
+  const double* __restrict px = x(0);
+  const double* __restrict py = x(1);
+  const double* __restrict pz = x(2);
+  const std::uint64_t* __restrict pid = id_.data();
+  std::uint32_t* __restrict src = key_.data();
   std::uint32_t* __restrict off = offsets_.data();
   std::uint32_t* __restrict cur = cursor_.data();
+  double* scr = scratch_.data();
 
-  // 1. Cell of every particle and the histogram (off[c + 1] counts cell c).
+  // 1. Cell of every particle (parked in the scratch) and the histogram
+  // (off[c + 1] counts cell c).
   std::fill(offsets_.begin(), offsets_.end(), 0u);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t c = indexer.cell_of(px[i], py[i], pz[i]);
-    key[i] = c;
+    put_u32(scr, i, c);
     ++off[c + 1];
   }
   // 2. Exclusive prefix sum: cell c starts at off[c].
@@ -125,70 +139,45 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     off[c + 1] += off[c];
     cur[c] = off[c];
   }
-  // 3. Stable scatter positions: the key becomes the destination of particle i.
-  for (std::size_t i = 0; i < n; ++i) key[i] = cur[key[i]]++;
-  // 4. Apply the permutation in place, one cycle at a time: each particle is
-  // read and written once; a slot is marked done by key[i] == i.
-  for (std::size_t s = 0; s < n; ++s) {
-    std::uint32_t dest = key[s];
-    if (dest == s) continue;
-    Record carry{px[s], py[s], pz[s], qx[s], qy[s], qz[s], pid[s], psp[s]};
-    key[s] = static_cast<std::uint32_t>(s);
-    while (dest != s) {
-      const Record next{px[dest], py[dest], pz[dest], qx[dest], qy[dest], qz[dest], pid[dest], psp[dest]};
-      const std::uint32_t next_dest = key[dest];
-      px[dest] = carry.x0;
-      py[dest] = carry.x1;
-      pz[dest] = carry.x2;
-      qx[dest] = carry.v0;
-      qy[dest] = carry.v1;
-      qz[dest] = carry.v2;
-      pid[dest] = carry.id;
-      psp[dest] = carry.species;
-      key[dest] = dest;
-      carry = next;
-      dest = next_dest;
-    }
-    px[s] = carry.x0;
-    py[s] = carry.x1;
-    pz[s] = carry.x2;
-    qx[s] = carry.v0;
-    qy[s] = carry.v1;
-    qz[s] = carry.v2;
-    pid[s] = carry.id;
-    psp[s] = carry.species;
-  }
-  // 5. Order by id within each cell. The previous sort left every cell ordered
-  // by id, so a cell now holds a few sorted runs (the particles that stayed
-  // and those that arrived from each neighbour): insertion sort is linear in
-  // the particles plus the arrivals' displacements. The id order makes pair
-  // selection independent of how particles were stored (and of the rank count).
+  // 3. Stable counting sort of the indices: src[p] is the particle that goes to slot p.
+  for (std::size_t i = 0; i < n; ++i) src[cur[get_u32(scr, i)]++] = static_cast<std::uint32_t>(i);
+  // 4. Order by id within each cell, on the 4-byte indices only. The previous
+  // sort left every cell ordered by id, so a cell now holds a few sorted runs
+  // (the particles that stayed and those that arrived from each neighbour):
+  // insertion sort is linear in the particles plus the arrivals'
+  // displacements. The id order makes pair selection independent of how
+  // particles were stored (and of the rank count): the (cell, id) order is
+  // unique, so any correct sort gives bit-identical states.
   for (std::size_t c = 0; c < num_cells_; ++c) {
     const std::uint32_t b = off[c], e = off[c + 1];
     for (std::uint32_t k = b + 1; k < e; ++k) {
-      if (pid[k] >= pid[k - 1]) continue;
-      const Record hold{px[k], py[k], pz[k], qx[k], qy[k], qz[k], pid[k], psp[k]};
+      const std::uint32_t hold = src[k];
+      const std::uint64_t hid = pid[hold];
+      if (hid >= pid[src[k - 1]]) continue;
       std::uint32_t m = k;
-      while (m > b && pid[m - 1] > hold.id) {
-        px[m] = px[m - 1];
-        py[m] = py[m - 1];
-        pz[m] = pz[m - 1];
-        qx[m] = qx[m - 1];
-        qy[m] = qy[m - 1];
-        qz[m] = qz[m - 1];
-        pid[m] = pid[m - 1];
-        psp[m] = psp[m - 1];
+      while (m > b && pid[src[m - 1]] > hid) {
+        src[m] = src[m - 1];
         --m;
       }
-      px[m] = hold.x0;
-      py[m] = hold.x1;
-      pz[m] = hold.x2;
-      qx[m] = hold.v0;
-      qy[m] = hold.v1;
-      qz[m] = hold.v2;
-      pid[m] = hold.id;
-      psp[m] = hold.species;
+      src[m] = hold;
     }
+  }
+  // 5. Apply the permutation out of place, one array at a time, through the
+  // one scratch array: the doubles swap buffers with it, the id and species
+  // are gathered into its bytes and copied back.
+  for (auto* a : {&x_[0], &x_[1], &x_[2], &v_[0], &v_[1], &v_[2]}) {
+    gather(scratch_.data(), a->data(), src, n);
+    a->swap(scratch_);
+  }
+  {
+    auto* ids = reinterpret_cast<unsigned char*>(scratch_.data());
+    for (std::size_t p = 0; p < n; ++p) std::memcpy(ids + 8 * p, pid + src[p], 8);
+    std::memcpy(id_.data(), ids, 8 * n);
+  }
+  {
+    auto* sp = reinterpret_cast<std::uint8_t*>(scratch_.data());
+    gather(sp, species_.data(), src, n);
+    std::memcpy(species_.data(), sp, n);
   }
   sorted_ = true;
 }

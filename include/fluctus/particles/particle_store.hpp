@@ -45,14 +45,15 @@ class CellIndexer {
 ///
 /// Capacity grows geometrically and never shrinks, so a run whose particle
 /// count is steady allocates nothing per step. sort_by_cell() is a counting
-/// sort that reorders the arrays in place so that the particles of cell c are
+/// sort that reorders the arrays so that the particles of cell c are
 /// contiguous, [cell_begin(c), cell_end(c)), ordered by id within the cell.
 class ParticleStore {
  public:
   /// \brief Bytes held per particle slot: 6 doubles + id (8) + species (1) +
-  /// the sort's one 32-bit key (cell, then destination) = 61 B.
+  /// the sort's 32-bit source index (4) + its one 8-byte scratch word = 69 B.
   static constexpr std::size_t kBytesPerSlot = 6 * sizeof(double) + sizeof(std::uint64_t) +
-                                               sizeof(std::uint8_t) + sizeof(std::uint32_t);
+                                               sizeof(std::uint8_t) + sizeof(std::uint32_t) +
+                                               sizeof(double);
 
   ParticleStore() = default;
   /// \param num_cells number of sorting cells (offsets are kept for each)
@@ -86,9 +87,12 @@ class ParticleStore {
   [[nodiscard]] std::uint8_t* species() { return species_.data(); }
   [[nodiscard]] const std::uint8_t* species() const { return species_.data(); }
 
-  /// \brief Counting sort by cell (stable), then by id within each cell;
-  /// reorders every array in place (cycle-leader permutation: no second copy
-  /// of the particles). O(N + cells), allocation-free once capacity is reached.
+  /// \brief Counting sort by cell (stable), then by id within each cell, on
+  /// 32-bit indices; then every array is gathered out of place through one
+  /// 8-byte scratch array (sequential writes, near-sequential reads). The
+  /// position and velocity arrays swap buffers with the scratch, so x(d) and
+  /// v(d) pointers taken before the sort are invalid after it.
+  /// O(N + cells), allocation-free once capacity is reached.
   void sort_by_cell(const CellIndexer& indexer);
   /// \brief True if the cell ranges are valid (no particle added, removed or moved since the sort).
   [[nodiscard]] bool sorted() const { return sorted_; }
@@ -113,7 +117,8 @@ class ParticleStore {
   std::array<std::vector<double>, 3> v_;
   std::vector<std::uint64_t> id_;
   std::vector<std::uint8_t> species_;
-  std::vector<std::uint32_t> key_;  // sort scratch: cell of a particle, then its destination
+  std::vector<std::uint32_t> key_;  // sort: the source index of every destination slot
+  std::vector<double> scratch_;      // sort: cells, then each array's new order
   std::vector<std::uint32_t> offsets_;  // num_cells + 1
   std::vector<std::uint32_t> cursor_;   // num_cells, the scatter positions
   std::size_t size_ = 0;

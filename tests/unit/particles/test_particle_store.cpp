@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <set>
 #include <tuple>
 #include <vector>
 
@@ -141,13 +143,23 @@ TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
   Fixture f;
   f.store.reserve(3000);
   f.fill(3000);
-  const double* before = f.store.x(0);
-  f.store.sort_by_cell(f.idx);
-  f.store.sort_by_cell(f.idx);
-  EXPECT_EQ(f.store.x(0), before);  // sorting allocates nothing
-  EXPECT_EQ(ParticleStore::kBytesPerSlot, 61u);
-  // 61 B per slot + 4 B offsets (61 of them) and 4 B cursors (60) for 60 cells, capacity == size.
-  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 61 + 4.0 * 60) / 3000.0, 1e-12);
+  // Sorting allocates nothing: the six position/velocity arrays and the one
+  // scratch array rotate among the same 7 buffers, back in place after 7 sorts.
+  std::set<const double*> buffers;
+  std::array<const double*, 6> before{};
+  for (int d = 0; d < 3; ++d) before[static_cast<std::size_t>(d)] = f.store.x(d);
+  for (int d = 0; d < 3; ++d) before[static_cast<std::size_t>(d + 3)] = f.store.v(d);
+  for (int s = 0; s < 7; ++s) {
+    f.store.sort_by_cell(f.idx);
+    for (int d = 0; d < 3; ++d) buffers.insert(f.store.x(d));
+    for (int d = 0; d < 3; ++d) buffers.insert(f.store.v(d));
+  }
+  EXPECT_EQ(buffers.size(), 7u);
+  for (int d = 0; d < 3; ++d) EXPECT_EQ(f.store.x(d), before[static_cast<std::size_t>(d)]);
+  for (int d = 0; d < 3; ++d) EXPECT_EQ(f.store.v(d), before[static_cast<std::size_t>(d + 3)]);
+  EXPECT_EQ(ParticleStore::kBytesPerSlot, 69u);
+  // 69 B per slot + 4 B offsets (61 of them) and 4 B cursors (60) for 60 cells, capacity == size.
+  EXPECT_NEAR(f.store.bytes_per_particle(), 69.0 + (4.0 * 61 + 4.0 * 60) / 3000.0, 1e-12);
   f.store.remove(0);
   EXPECT_EQ(f.store.size(), 2999u);
   EXPECT_FALSE(f.store.sorted());
