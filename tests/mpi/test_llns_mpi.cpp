@@ -77,11 +77,18 @@ std::array<std::vector<double>, kComponents> gather(const core::Field& U, const 
 
 /// An equilibrium run with noise on: hard-sphere gas, ΔV = 1000 (Δx = 10 in
 /// every direction), Δt = 0.5 of the stable step, `steps` steps.
+/// With `walls_y`, y is walled: a no-slip isothermal wall at y = 0 and a
+/// no-slip adiabatic wall moving at u_x = 0.1 at the top.
 Result run(const core::Comm& comm, std::array<int, 3> cells, std::array<int, 3> ranks, int steps,
-           std::uint32_t seed = 17) {
+           std::uint32_t seed = 17, bool walls_y = false) {
   const core::Grid grid(cells, {cells[0] * 10.0, cells[1] * 10.0, cells[2] * 10.0});
-  const core::Decomposition dec(grid, comm, {true, true, true}, ranks);
+  const core::Decomposition dec(grid, comm, {true, !walls_y, true}, ranks);
   llns::LlnsParams params;
+  if (walls_y) {
+    params.boundaries[1][0].kind = llns::BoundaryKind::kNoSlipIsothermal;
+    params.boundaries[1][1].kind = llns::BoundaryKind::kNoSlipAdiabatic;
+    params.boundaries[1][1].velocity = {0.1, 0.0, 0.0};
+  }
   llns::CollocatedRK3 solver(dec, params);
   solver.set_seed(seed);
   core::Field U = solver.make_state();
@@ -109,12 +116,13 @@ std::string str(std::array<int, 3> a) {
 }
 
 /// The world run with the given split against a serial run on rank 0.
-void check_decomposition_independent(std::array<int, 3> cells, std::array<int, 3> ranks, int steps) {
+void check_decomposition_independent(std::array<int, 3> cells, std::array<int, 3> ranks, int steps,
+                                     bool walls_y = false) {
   const core::Comm world = core::Comm::world();
-  const Result par = run(world, cells, ranks, steps);
+  const Result par = run(world, cells, ranks, steps, 17, walls_y);
   if (world.is_root()) {
     const core::Comm self(MPI_COMM_SELF);
-    const Result ser = run(self, cells, {1, 1, 1}, steps);
+    const Result ser = run(self, cells, {1, 1, 1}, steps, 17, walls_y);
     const std::string what = "cells " + str(cells) + ", ranks " + str(ranks) + " of " + std::to_string(world.size());
     EXPECT_EQ(std::memcmp(&par.dt, &ser.dt, sizeof(double)), 0) << what << ": dt " << par.dt << " vs " << ser.dt;
     for (int c = 0; c < kComponents; ++c) {
@@ -123,11 +131,11 @@ void check_decomposition_independent(std::array<int, 3> cells, std::array<int, 3
     }
     // Totals: the same values summed in another order agree to round-off.
     for (int c = 0; c < 5; ++c)
-      EXPECT_NEAR(par.totals[c], ser.totals[c], 1e-13 * ser.totals[llns::kRho]) << what << ", total " << c;
+      EXPECT_NEAR(par.totals[c], ser.totals[c], 1e-13 * std::abs(ser.totals[llns::kEnergy])) << what << ", total " << c;
 
     // Broken variants fail the same comparison: another seed, one step fewer.
-    const Result other_seed = run(self, cells, {1, 1, 1}, steps, 18);
-    const Result fewer = run(self, cells, {1, 1, 1}, steps - 1);
+    const Result other_seed = run(self, cells, {1, 1, 1}, steps, 18, walls_y);
+    const Result fewer = run(self, cells, {1, 1, 1}, steps - 1, 17, walls_y);
     const std::size_t n = par.fields[0].size();
     for (int c = 0; c < kComponents; ++c) {
       EXPECT_GT(bitwise_differences(par.fields[c], other_seed.fields[c]), n / 2) << what << ", component " << c;
@@ -166,4 +174,13 @@ TEST(LlnsMpi, BitwiseIdentical2D) {
 TEST(LlnsMpi, BitwiseIdentical1D) {
   const int p = core::Comm::world().size();
   check_decomposition_independent({64, 1, 1}, {p, 1, 1}, 40);
+}
+
+// Walls in y (no-slip isothermal below, moving no-slip adiabatic above), split
+// across the walls: ghost filling and wall noise are decomposition independent.
+TEST(LlnsMpi, BitwiseIdenticalWalls) {
+  const int p = core::Comm::world().size();
+  check_decomposition_independent({8, 16, 1}, {1, p, 1}, 20, true);
+  check_decomposition_independent({8, 8, 8}, {1, p, 1}, 10, true);
+  check_decomposition_independent({8, 8, 8}, {p, 1, 1}, 10, true);
 }
