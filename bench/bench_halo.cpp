@@ -3,6 +3,8 @@
 // that every rank makes the same collective calls; rank 0 reports.
 #include <benchmark/benchmark.h>
 
+#include "mpi_benchmark_main.hpp"
+
 #include "fluctus/core/comm.hpp"
 #include "fluctus/core/decomposition.hpp"
 
@@ -28,24 +30,6 @@ void BM_HaloExchange(benchmark::State& state) {
 }
 BENCHMARK(BM_HaloExchange)->Args({64, 2})->Args({64, 1})->Args({32, 2})->Iterations(200)->Unit(benchmark::kMicrosecond);
 
-// Ranks other than 0 run the same benchmarks and report nothing.
-class SilentReporter : public benchmark::BenchmarkReporter {
- public:
-  bool ReportContext(const Context&) override { return true; }
-  void ReportRuns(const std::vector<Run>&) override {}
-};
-
 }  // namespace
 
-int main(int argc, char** argv) {
-  fluctus::core::MpiSession mpi(&argc, &argv);
-  benchmark::Initialize(&argc, argv);
-  if (fluctus::core::Comm::world().rank() != 0) {
-    SilentReporter silent;
-    benchmark::RunSpecifiedBenchmarks(&silent);
-  } else {
-    benchmark::RunSpecifiedBenchmarks();
-  }
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return fluctus::bench::mpi_benchmark_main(argc, argv); }

@@ -5,6 +5,8 @@
 // in step; rank 0 reports.
 #include <benchmark/benchmark.h>
 
+#include "mpi_benchmark_main.hpp"
+
 #include "fluctus/core/comm.hpp"
 #include "fluctus/core/decomposition.hpp"
 #include "fluctus/llns/collocated_rk3.hpp"
@@ -48,24 +50,6 @@ BENCHMARK(BM_CollocatedStep)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Ranks other than 0 run the same benchmarks and report nothing.
-class SilentReporter : public benchmark::BenchmarkReporter {
- public:
-  bool ReportContext(const Context&) override { return true; }
-  void ReportRuns(const std::vector<Run>&) override {}
-};
-
 }  // namespace
 
-int main(int argc, char** argv) {
-  fluctus::core::MpiSession mpi(&argc, &argv);
-  benchmark::Initialize(&argc, argv);
-  if (fluctus::core::Comm::world().rank() != 0) {
-    SilentReporter silent;
-    benchmark::RunSpecifiedBenchmarks(&silent);
-  } else {
-    benchmark::RunSpecifiedBenchmarks();
-  }
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return fluctus::bench::mpi_benchmark_main(argc, argv); }

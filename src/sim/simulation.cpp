@@ -247,6 +247,11 @@ std::string Simulation::output_path(std::int64_t step) const {
   return (std::filesystem::path(params_.output_dir) / (params_.name + buf)).string();
 }
 
+std::string Simulation::fault_path() const {
+  const std::string out = output_path(step_);
+  return out.substr(0, out.size() - 3) + "_fault.h5";
+}
+
 void Simulation::step() {
   for (const auto& c : components_) {
     auto t = timers_.scope(c->name());
@@ -267,7 +272,7 @@ void Simulation::step() {
     write_fault_file();
     throw Error(ErrorKind::kNumerical, where,
                 what + " (the last good state is in the newest output and checkpoint; the bad state is in " +
-                    output_path(step_).substr(0, output_path(step_).size() - 3) + "_fault.h5)");
+                    fault_path() + ")");
   }
 }
 
@@ -300,15 +305,19 @@ void write_fields(io::H5File& file, std::int64_t step, double time, double dt,
 
 }  // namespace
 
-void Simulation::write_output() {
-  auto t = timers_.scope("output");
-  const std::string path = output_path(step_);
+void Simulation::write_field_file(const std::string& path) {
   io::H5File file = io::H5File::create(path, decomposition_->comm());
   io::write_root_attributes(file, run_info(*this, units_));
   io::write_iteration(file, step_, time_, params_.dt, units_.time_SI());
   write_fields(file, step_, time_, params_.dt, components_, *decomposition_, units_);
   file.commit();
   files_.push_back(path);
+}
+
+void Simulation::write_output() {
+  auto t = timers_.scope("output");
+  const std::string path = output_path(step_);
+  write_field_file(path);
   files_.push_back(io::write_xdmf(path, decomposition_->comm()));
   for (const auto& c : components_)
     for (std::string& p : c->write_files(step_, time_)) files_.push_back(std::move(p));
@@ -317,13 +326,7 @@ void Simulation::write_output() {
 
 void Simulation::write_fault_file() {
   // The bad state, for diagnosis; the last good output and checkpoint stay as they are.
-  const std::string path = output_path(step_).substr(0, output_path(step_).size() - 3) + "_fault.h5";
-  io::H5File file = io::H5File::create(path, decomposition_->comm());
-  io::write_root_attributes(file, run_info(*this, units_));
-  io::write_iteration(file, step_, time_, params_.dt, units_.time_SI());
-  write_fields(file, step_, time_, params_.dt, components_, *decomposition_, units_);
-  file.commit();
-  files_.push_back(path);
+  write_field_file(fault_path());
 }
 
 void Simulation::write_diagnostics() {

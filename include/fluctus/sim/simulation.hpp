@@ -97,6 +97,9 @@ class Simulation {
  private:
   void record_diagnostics();
   void write_fault_file();
+  /// Writes the fields of the current step to `path` (collective).
+  void write_field_file(const std::string& path);
+  [[nodiscard]] std::string fault_path() const;
 
   core::Config deck_;
   RunParams params_;
