@@ -1,12 +1,13 @@
 // DSMC particle-steps per second (stream + specular walls + sort + NTC
 // collisions) in a closed 3D box, 10 particles per cell, cell = λ/2, Δt = 0.14
 // mean collision times, one rank. Counters: particle-steps/s, the time per
-// particle-step of each phase (ns), collisions per particle-step, and the
+// particle-step of each phase (ns, thread CPU time), collisions per particle-step, and the
 // bytes held per particle (ParticleStore + the model's per-cell state).
 // Run from a Release tree: `bench/bench_dsmc --benchmark_min_time=2`.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -21,6 +22,14 @@ namespace {
 using namespace fluctus;
 using namespace fluctus::particles;
 using Clock = std::chrono::steady_clock;
+
+// CPU time of this thread (s): on a shared machine the wall clock also counts
+// the time the scheduler gave to other processes.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 void BM_DsmcStep(benchmark::State& state) {
   const auto target = static_cast<double>(state.range(0));
@@ -41,25 +50,31 @@ void BM_DsmcStep(benchmark::State& state) {
   const double tau = kLambda / std::sqrt(8.0 / std::numbers::pi);
   const double dt = 0.14 * tau;
   for (int s = 0; s < 10; ++s) dsmc.step(dt);  // v_r,max settles, the store is sorted
-  double t_stream = 0, t_sort = 0, t_collide = 0;
+  double t_stream = 0, t_sort = 0, t_collide = 0;  // thread CPU time per phase (s)
+  double t_wall = 0;
   std::uint64_t collisions = 0, steps = 0;
   for (auto _ : state) {
-    const auto a = Clock::now();
+    const auto w0 = Clock::now();
+    const double a = thread_cpu_seconds();
     (void)dsmc.stream(dt);
-    const auto b = Clock::now();
+    const double b = thread_cpu_seconds();
     dsmc.sort();
-    const auto c = Clock::now();
+    const double c = thread_cpu_seconds();
     collisions += dsmc.collide(dt).collisions;
-    const auto d = Clock::now();
-    t_stream += std::chrono::duration<double>(b - a).count();
-    t_sort += std::chrono::duration<double>(c - b).count();
-    t_collide += std::chrono::duration<double>(d - c).count();
+    const double d = thread_cpu_seconds();
+    t_wall += std::chrono::duration<double>(Clock::now() - w0).count();
+    t_stream += b - a;
+    t_sort += c - b;
+    t_collide += d - c;
     ++steps;
   }
   const double ps = static_cast<double>(dsmc.store().size()) * static_cast<double>(steps);
   state.SetItemsProcessed(static_cast<std::int64_t>(ps));
   state.counters["particles"] = static_cast<double>(dsmc.store().size());
+  // Per core: particle-steps per second of this thread's CPU time; the wall
+  // figure is lower whenever the core was shared.
   state.counters["Mpart_steps/s"] = ps / (t_stream + t_sort + t_collide) / 1e6;
+  state.counters["Mpart_steps/s_wall"] = ps / t_wall / 1e6;
   state.counters["ns_stream"] = 1e9 * t_stream / ps;
   state.counters["ns_sort"] = 1e9 * t_sort / ps;
   state.counters["ns_collide"] = 1e9 * t_collide / ps;

@@ -94,11 +94,6 @@ namespace {
 inline void put_u32(double* base, std::size_t i, std::uint32_t v) {
   std::memcpy(reinterpret_cast<unsigned char*>(base) + 4 * i, &v, 4);
 }
-inline std::uint32_t get_u32(const double* base, std::size_t i) {
-  std::uint32_t v;
-  std::memcpy(&v, reinterpret_cast<const unsigned char*>(base) + 4 * i, 4);
-  return v;
-}
 
 // dst[p] = src[from[p]] for p < n: sequential writes, reads from the few
 // streams a cell-sorted permutation draws on (the particle's own cell, its
@@ -121,17 +116,17 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   const double* __restrict py = x(1);
   const double* __restrict pz = x(2);
   const std::uint64_t* __restrict pid = id_.data();
-  std::uint32_t* __restrict src = key_.data();
+  std::uint32_t* __restrict key = key_.data();  // the cell of particle i, then src
+  std::uint32_t* const src = key;  // (based on key: the same array, renamed once it holds sources)
   std::uint32_t* __restrict off = offsets_.data();
   std::uint32_t* __restrict cur = cursor_.data();
   double* scr = scratch_.data();
 
-  // 1. Cell of every particle (parked in the scratch) and the histogram
-  // (off[c + 1] counts cell c).
+  // 1. Cell of every particle and the histogram (off[c + 1] counts cell c).
   std::fill(offsets_.begin(), offsets_.end(), 0u);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t c = indexer.cell_of(px[i], py[i], pz[i]);
-    put_u32(scr, i, c);
+    key[i] = c;
     ++off[c + 1];
   }
   // 2. Exclusive prefix sum: cell c starts at off[c].
@@ -139,40 +134,49 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     off[c + 1] += off[c];
     cur[c] = off[c];
   }
-  // 3. Stable counting sort of the indices: src[p] is the particle that goes to slot p.
-  for (std::size_t i = 0; i < n; ++i) src[cur[get_u32(scr, i)]++] = static_cast<std::uint32_t>(i);
-  // 4. Order by id within each cell, on the 4-byte indices only. The previous
+  // 3. Stable counting sort of the indices: src[p] is the particle that goes
+  // to slot p (built in the scratch's words, then copied over the cells).
+  for (std::size_t i = 0; i < n; ++i) put_u32(scr, cur[key[i]]++, static_cast<std::uint32_t>(i));
+  std::memcpy(src, scr, 4 * n);
+  // 4. The ids in that order, in the scratch's 64-bit words.
+  auto* sid_bytes = reinterpret_cast<unsigned char*>(scr);
+  for (std::size_t p = 0; p < n; ++p) std::memcpy(sid_bytes + 8 * p, pid + src[p], 8);
+  // 5. Order by id within each cell, sorting (id, source) pairs. The previous
   // sort left every cell ordered by id, so a cell now holds a few sorted runs
   // (the particles that stayed and those that arrived from each neighbour):
   // insertion sort is linear in the particles plus the arrivals'
   // displacements. The id order makes pair selection independent of how
   // particles were stored (and of the rank count): the (cell, id) order is
   // unique, so any correct sort gives bit-identical states.
+  const auto sid_at = [sid_bytes](std::size_t p) {
+    std::uint64_t v;
+    std::memcpy(&v, sid_bytes + 8 * p, 8);
+    return v;
+  };
+  const auto sid_put = [sid_bytes](std::size_t p, std::uint64_t v) { std::memcpy(sid_bytes + 8 * p, &v, 8); };
   for (std::size_t c = 0; c < num_cells_; ++c) {
     const std::uint32_t b = off[c], e = off[c + 1];
     for (std::uint32_t k = b + 1; k < e; ++k) {
+      const std::uint64_t hid = sid_at(k);
+      if (hid >= sid_at(k - 1)) continue;
       const std::uint32_t hold = src[k];
-      const std::uint64_t hid = pid[hold];
-      if (hid >= pid[src[k - 1]]) continue;
       std::uint32_t m = k;
-      while (m > b && pid[src[m - 1]] > hid) {
+      while (m > b && sid_at(m - 1) > hid) {
+        sid_put(m, sid_at(m - 1));
         src[m] = src[m - 1];
         --m;
       }
+      sid_put(m, hid);
       src[m] = hold;
     }
   }
-  // 5. Apply the permutation out of place, one array at a time, through the
-  // one scratch array: the doubles swap buffers with it, the id and species
-  // are gathered into its bytes and copied back.
-  for (auto* a : {&x_[0], &x_[1], &x_[2], &v_[0], &v_[1], &v_[2]}) {
-    gather(scratch_.data(), a->data(), src, n);
-    a->swap(scratch_);
-  }
-  {
-    auto* ids = reinterpret_cast<unsigned char*>(scratch_.data());
-    for (std::size_t p = 0; p < n; ++p) std::memcpy(ids + 8 * p, pid + src[p], 8);
-    std::memcpy(id_.data(), ids, 8 * n);
+  std::memcpy(id_.data(), sid_bytes, 8 * n);
+  // 6. Apply the permutation out of place, one array at a time, through the
+  // one scratch array: the doubles swap buffers with it, the species is
+  // gathered into its bytes and copied back.
+  for (auto* arr : {&x_[0], &x_[1], &x_[2], &v_[0], &v_[1], &v_[2]}) {
+    gather(scratch_.data(), arr->data(), src, n);
+    arr->swap(scratch_);
   }
   {
     auto* sp = reinterpret_cast<std::uint8_t*>(scratch_.data());
