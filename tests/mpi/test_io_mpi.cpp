@@ -5,6 +5,8 @@
 // that exist with the stated dimensions; checkpoints, series and partial
 // names behave the same on every rank.
 #include <gtest/gtest.h>
+
+#include "support/temp_dir.hpp"
 #include <hdf5.h>
 #include <unistd.h>
 
@@ -33,39 +35,8 @@ using namespace fluctus::io;
 
 namespace {
 
-/// A fresh directory shared by every rank (named by rank 0), removed at the end.
-class SharedTempDir {
- public:
-  SharedTempDir() : comm_(Comm::world()) {
-    static int counter = 0;
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    std::string name;
-    if (comm_.is_root()) {
-      name = (fs::path(FLUCTUS_BINARY_DIR) / "test_tmp" /
-              (std::string("io_mpi_") + info->name() + "_" + std::to_string(::getpid()) + "_" +
-               std::to_string(counter)))
-                 .string();
-      fs::remove_all(name);
-      fs::create_directories(name);
-    }
-    ++counter;
-    path_ = comm_.broadcast(name);
-    comm_.barrier();
-  }
-  ~SharedTempDir() {
-    comm_.barrier();
-    if (comm_.is_root()) {
-      std::error_code ec;
-      fs::remove_all(path_, ec);
-    }
-  }
-  [[nodiscard]] const std::string& path() const { return path_; }
-  [[nodiscard]] std::string file(const std::string& name) const { return path_ + "/" + name; }
+using SharedTempDir = fluctus::test::TempDir;
 
- private:
-  Comm comm_;
-  std::string path_;
-};
 
 double f_of(int c, int i, int j, int k) { return 10000.0 * c + 100.0 * k + 10.0 * j + i + 0.125; }
 

@@ -5,6 +5,8 @@
 // errors against the scatter of correlated snapshots, checkpoint round
 // trips, HDF5 output, and the dynamic S(k, t) of Ornstein–Uhlenbeck fields.
 #include <gtest/gtest.h>
+
+#include "support/temp_dir.hpp"
 #include <unistd.h>
 
 #include <cmath>
@@ -38,28 +40,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr std::array<bool, 3> kPeriodic{true, true, true};
 
-/// A fresh directory under the build tree, removed when the test ends.
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    path_ = (fs::path(FLUCTUS_BINARY_DIR) / "test_tmp" /
-             (std::string("sk_") + info->name() + "_" + std::to_string(::getpid()) + "_" +
-              std::to_string(counter++)))
-                .string();
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  [[nodiscard]] std::string file(const std::string& name) const { return path_ + "/" + name; }
+using fluctus::test::TempDir;
 
- private:
-  std::string path_;
-};
 
 // Grid with cell size h in every direction (inactive ones too: ΔV = h³).
 Grid make_grid(std::array<int, 3> cells, double h) {

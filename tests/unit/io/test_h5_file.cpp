@@ -3,6 +3,8 @@
 // series, checkpoints and their rotation, the partial-name protocol and the
 // error messages.
 #include <gtest/gtest.h>
+
+#include "support/temp_dir.hpp"
 #include <hdf5.h>
 #include <unistd.h>
 
@@ -35,29 +37,8 @@ using namespace fluctus::io;
 
 namespace {
 
-/// A fresh directory under the build tree, removed when the test ends.
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    path_ = (fs::path(FLUCTUS_BINARY_DIR) / "test_tmp" /
-             (std::string("io_") + info->name() + "_" + std::to_string(::getpid()) + "_" +
-              std::to_string(counter++)))
-                .string();
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  [[nodiscard]] const std::string& path() const { return path_; }
-  [[nodiscard]] std::string file(const std::string& name) const { return path_ + "/" + name; }
+using fluctus::test::TempDir;
 
- private:
-  std::string path_;
-};
 
 /// The value every test field holds at global index (i, j, k), component c.
 double f_of(int c, int i, int j, int k) { return 10000.0 * c + 100.0 * k + 10.0 * j + i + 0.25; }
