@@ -13,7 +13,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // Components of the primitive scratch field.
-enum : int { kVx = 0, kVy = 1, kVz = 2, kT = 3, kP = 4, kEta = 5, kKappa = 6 };
+enum : int { kVx = 0, kVy = 1, kVz = 2, kT = 3, kP = 4, kEta = 5, kKappa = 6, kC = 7 };
 
 // Slot of a random-number id: faces along x, y, z, and nodes.
 constexpr int kNodeSlot = 3;
@@ -53,16 +53,30 @@ CollocatedRK3::CollocatedRK3(const core::Decomposition& dec, const LlnsParams& p
   for (int d = 0; d < 3; ++d)
     if (active_[d]) act_[dim_++] = d;
   if (dim_ == 0) throw Error(ErrorKind::kConfig, "continuum", "the grid has no active direction (every cell count is 1)");
-  prim_ = dec.make_field({"vx", "vy", "vz", "T", "P", "eta", "kappa"}, kGhost);
+  const bool conc = params_.concentration;
+  if (conc) {
+    ncomp_ = 6;
+    if (!(params_.chi > 0))
+      throw Error(ErrorKind::kConfig, "continuum", "the concentration needs a diffusion coefficient chi > 0");
+    for (int d = 0; d < 3; ++d)
+      for (int side = 0; side < 2; ++side)
+        if (active_[d] && params_.boundaries[d][side].reservoir() && params_.boundaries[d][side].concentration < 0)
+          throw Error(ErrorKind::kConfig, "continuum", "a reservoir needs a concentration >= 0");
+  }
+  auto names = [&](std::vector<std::string> n, const char* extra) {
+    if (conc) n.emplace_back(extra);
+    return n;
+  };
+  prim_ = dec.make_field(names({"vx", "vy", "vz", "T", "P", "eta", "kappa"}, "c"), kGhost);
   stage_ = make_state();
-  dU_ = dec.make_field({"rho", "jx", "jy", "jz", "E"}, 0);
+  dU_ = dec.make_field(names({"rho", "jx", "jy", "jz", "E"}, "rhoc"), 0);
   core::Centering node;
   for (int d = 0; d < 3; ++d) {
     if (!active_[d]) continue;
     node.stagger[d] = 1;
-    flux_[d] = dec.make_field({"rho", "jx", "jy", "jz", "E"}, 0, core::Centering::face(d));
-    noise_a_[d] = dec.make_field({"wx", "wy", "wz", "wE"}, 0, core::Centering::face(d));
-    noise_b_[d] = dec.make_field({"wx", "wy", "wz", "wE"}, 0, core::Centering::face(d));
+    flux_[d] = dec.make_field(names({"rho", "jx", "jy", "jz", "E"}, "rhoc"), 0, core::Centering::face(d));
+    noise_a_[d] = dec.make_field(names({"wx", "wy", "wz", "wE"}, "wc"), 0, core::Centering::face(d));
+    noise_b_[d] = dec.make_field(names({"wx", "wy", "wz", "wE"}, "wc"), 0, core::Centering::face(d));
   }
   node_noise_a_ = dec.make_field({"phi"}, 0, node);
   node_noise_b_ = dec.make_field({"phi"}, 0, node);
@@ -72,6 +86,7 @@ CollocatedRK3::CollocatedRK3(const core::Decomposition& dec, const LlnsParams& p
 void CollocatedRK3::set_seed(std::uint32_t seed) { rng_ = core::Rng(seed); }
 
 core::Field CollocatedRK3::make_state() const {
+  if (params_.concentration) return dec_->make_field({"rho", "jx", "jy", "jz", "E", "rhoc"}, kGhost);
   return dec_->make_field({"rho", "jx", "jy", "jz", "E"}, kGhost);
 }
 
@@ -110,8 +125,11 @@ void CollocatedRK3::draw_noise(std::int64_t step) {
   };
   for (int d = 0; d < 3; ++d) {
     if (!active_[d]) continue;
-    fill(noise_a_[d], d, 4, 0);
-    if (params_.weights.two_noises) fill(noise_b_[d], d, 4, 1);
+    // The concentration's normal is index 4 of the same per-face stream, so
+    // the first four are the same numbers with or without it.
+    const std::uint32_t per_face = params_.concentration ? 5 : 4;
+    fill(noise_a_[d], d, per_face, 0);
+    if (params_.weights.two_noises) fill(noise_b_[d], d, per_face, 1);
   }
   fill(node_noise_a_, kNodeSlot, 1, 0);
   if (params_.weights.two_noises) fill(node_noise_b_, kNodeSlot, 1, 1);
@@ -156,6 +174,11 @@ void CollocatedRK3::primitives(const core::Field& U) {
     std::fill_n(eta, n, gas.eta0);
     std::fill_n(kap, n, gas.kappa0);
   }
+  if (params_.concentration) {
+    const double* rc = U.component(kRhoC);
+    double* c = prim_.component(kC);
+    for (std::size_t m = 0; m < n; ++m) c[m] = rc[m] / rho[m];
+  }
 }
 
 // Ghost cells of the non-periodic domain faces (docs/theory.md §2.1): ghost
@@ -180,6 +203,7 @@ void CollocatedRK3::fill_boundary_ghosts(core::Field& U) const {
       const FaceBoundary& b = params_.boundaries[d][side];
       // Face values and parities: X_g = 2 X_b − X_i (odd) or X_i (even).
       const bool res = b.reservoir(), noslip = b.no_slip();
+      const bool conc = params_.concentration, cfix = b.fixed_concentration();
       std::array<double, 3> vb{};
       for (int a = 0; a < 3; ++a) vb[a] = a == d ? (res ? b.velocity[a] : 0.0) : b.velocity[a];
       std::array<int, 3> lo{}, hi{};
@@ -217,6 +241,12 @@ void CollocatedRK3::fill_boundary_ghosts(core::Field& U) const {
               }
               U.component(kRho)[cg] = rg;
               U.component(kEnergy)[cg] = rg * (cv * Tg + 0.5 * vg2);
+              if (conc) {
+                // c is passive (no pressure coupling): odd about c_w where it is
+                // held fixed, even at a no-flux wall.
+                const double c = U.component(kRhoC)[ci] / r;
+                U.component(kRhoC)[cg] = rg * (cfix ? 2 * b.concentration - c : c);
+              }
             }
       }
     }
@@ -337,16 +367,23 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
   const double gm1 = IdealGas::kGamma - 1.0;
   const bool noisy = params_.noise, two = params_.weights.two_noises;
   const double amp0 = amp_scale / std::sqrt(dV_), wb = two ? w : 0.0;
-  const double* u[5] = {U.component(0), U.component(1), U.component(2), U.component(3), U.component(4)};
+  const bool conc = params_.concentration;
+  const double* u[6] = {U.component(0), U.component(1), U.component(2), U.component(3), U.component(4),
+                        conc ? U.component(kRhoC) : nullptr};
+  const double* cc = conc ? prim_.component(kC) : nullptr;
+  const double chi = params_.chi, mass = params_.gas.mass;
   const double* v[3] = {prim_.component(kVx), prim_.component(kVy), prim_.component(kVz)};
   const double* T = prim_.component(kT);
   const double* eta = prim_.component(kEta);
   const double* kap = prim_.component(kKappa);
-  double* out[5] = {F.component(0), F.component(1), F.component(2), F.component(3), F.component(4)};
+  double* out[6] = {F.component(0), F.component(1), F.component(2), F.component(3), F.component(4),
+                    conc ? F.component(kRhoC) : nullptr};
   const core::Field& na = noise_a_[d];
   const core::Field& nb = two ? noise_b_[d] : noise_a_[d];
-  const double* wa[4] = {na.component(0), na.component(1), na.component(2), na.component(3)};
-  const double* wbp[4] = {nb.component(0), nb.component(1), nb.component(2), nb.component(3)};
+  const double* wa[5] = {na.component(0), na.component(1), na.component(2), na.component(3),
+                         conc ? na.component(4) : nullptr};
+  const double* wbp[5] = {nb.component(0), nb.component(1), nb.component(2), nb.component(3),
+                          conc ? nb.component(4) : nullptr};
   // Nodes of a d-face: node (i, j, k) and its neighbours along the other active directions.
   std::array<std::ptrdiff_t, kNodes> noff{};
   if constexpr (D > 1) {
@@ -363,11 +400,14 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
   // The pieces of one face's flux: interpolated state uf, its pressure Pf, the
   // dissipative + stochastic momentum flux tau and heat flux q (entering with
   // a minus sign). cp: the high cell, f: the face, nd: its first node; fm, fq:
-  // factors of the momentum and heat noise (1 in the bulk; ×1 is exact).
+  // factors of the momentum and heat noise (1 in the bulk; ×1 is exact); qc
+  // the diffusive + stochastic flux of ρc (entering with a minus sign), fc
+  // the factor of its noise.
   struct Parts {
-    double uf[5], Pf, tau[3], qd, qn, T_f, kap_f;  // q = qd + qn (deterministic, noise)
+    double uf[6], Pf, tau[3], qd, qn, T_f, kap_f, qc;  // q = qd + qn (deterministic, noise)
   };
-  auto parts = [&](std::ptrdiff_t cp, std::ptrdiff_t f, std::ptrdiff_t nd, const double* fm, double fq, Parts& o) {
+  auto parts = [&](std::ptrdiff_t cp, std::ptrdiff_t f, std::ptrdiff_t nd, const double* fm, double fq, double fc,
+                   Parts& o) {
         const std::ptrdiff_t cm = cp - sd;
         // Hyperbolic flux of the fourth-order interpolated state.
         double* uf = o.uf;
@@ -394,11 +434,23 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
           for (int a = 0; a < 3; ++a) tau[a] += (am * fm[a]) * (wa[a][f] + wb * wbp[a][f]);
           o.qn = (aq * fq) * (wa[3][f] + wb * wbp[3][f]);
         }
+        if (conc) {
+          // ρc: the same interpolated state; compact Fick flux ρ_f χ ∇c and the
+          // noise sqrt(2 χ m ρ_f c_f (1 − c_f)) W/sqrt(ΔV Δt) (docs/theory.md §2.2).
+          uf[5] = (7.0 / 12.0) * (u[5][cm] + u[5][cp]) - (1.0 / 12.0) * (u[5][cm - sd] + u[5][cp + sd]);
+          const double rho_f = 0.5 * (u[0][cm] + u[0][cp]), c_f = 0.5 * (cc[cm] + cc[cp]);
+          o.qc = rho_f * chi * (cc[cp] - cc[cm]) * inv_dx;
+          if (noisy) {
+            const double ac = amp0 * std::sqrt(2.0 * chi * mass * rho_f * std::max(c_f * (1.0 - c_f), 0.0));
+            o.qc += (ac * fc) * (wa[4][f] + wb * wbp[4][f]);
+          }
+        }
   };
   // The open-face flux (bulk, periodic and reservoir faces).
-  auto open_face = [&](std::ptrdiff_t cp, std::ptrdiff_t f, std::ptrdiff_t nd, const double* fm, double fq) {
+  auto open_face = [&](std::ptrdiff_t cp, std::ptrdiff_t f, std::ptrdiff_t nd, const double* fm, double fq,
+                       double fc) {
     Parts o;
-    parts(cp, f, nd, fm, fq, o);
+    parts(cp, f, nd, fm, fq, fc, o);
     const std::ptrdiff_t cm = cp - sd;
     const double* uf = o.uf;
     const double vn = uf[1 + d] * (1.0 / uf[0]);
@@ -407,12 +459,13 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
     out[0][f] = uf[1 + d];
     for (int a = 0; a < 3; ++a) out[1 + a][f] = uf[1 + a] * vn + (a == d ? o.Pf : 0.0) - o.tau[a];
     out[4][f] = (uf[4] + o.Pf) * vn - (o.qd + o.qn) - work;
+    if (conc) out[5][f] = uf[5] * vn - o.qc;
   };
   static constexpr double kOnes[3] = {1.0, 1.0, 1.0};
   for (int k = 0; k < L.extent(2); ++k)
     for (int j = 0; j < L.extent(1); ++j) {
       const std::ptrdiff_t c_row = U.index(0, j, k), f_row = F.index(0, j, k), n_row = node_.index(0, j, k);
-      for (int i = 0; i < L.extent(0); ++i) open_face(c_row + i, f_row + i, n_row + i, kOnes, 1.0);
+      for (int i = 0; i < L.extent(0); ++i) open_face(c_row + i, f_row + i, n_row + i, kOnes, 1.0, 1.0);
     }
   if (!any_boundary_) return;
   // Faces on the non-periodic domain faces along d (docs/theory.md §2.1).
@@ -426,6 +479,9 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
     double fm[3];
     for (int a = 0; a < 3; ++a) fm[a] = (a == d || b.no_slip()) ? r2 : 0.0;
     const double fq = b.isothermal() ? r2 : 0.0;
+    // c: Dirichlet (odd ghosts, the compact gradient is 2(c_1 − c_w)/Δx) gets
+    // √2, a no-flux wall nothing.
+    const double fc = b.fixed_concentration() ? r2 : 0.0;
     const int fi = side == 0 ? 0 : box.n[d];
     std::array<int, 3> l0{0, 0, 0}, l1{L.extent(0), L.extent(1), L.extent(2)};
     l0[d] = fi;
@@ -435,7 +491,7 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
         for (int i = l0[0]; i < l1[0]; ++i) {
           const std::ptrdiff_t cp = U.index(i, j, k), f = F.index(i, j, k), nd = node_.index(i, j, k);
           if (b.reservoir()) {
-            open_face(cp, f, nd, fm, fq);
+            open_face(cp, f, nd, fm, fq, fc);
             continue;
           }
           // A wall: no mass or advected flux through it by construction (the
@@ -445,7 +501,7 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
           // (none through an adiabatic one), and the work of the wall
           // velocity u_w against the shear stress.
           Parts o;
-          parts(cp, f, nd, fm, fq, o);
+          parts(cp, f, nd, fm, fq, fc, o);
           double work = 0;
           for (int a = 0; a < 3; ++a) {
             if (a == d) continue;
@@ -460,6 +516,7 @@ void CollocatedRK3::face_fluxes_d(int d, const core::Field& U, double amp_scale,
           out[0][f] = 0.0;
           for (int a = 0; a < 3; ++a) out[1 + a][f] = (a == d ? o.Pf : 0.0) - o.tau[a];
           out[4][f] = -q - work;
+          if (conc) out[5][f] = b.fixed_concentration() ? -o.qc : 0.0;
         }
   }
 }
@@ -474,7 +531,7 @@ void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double regist
     default: break;
   }
   const core::Box& box = dec_->local_box();
-  for (int c = 0; c < 5; ++c) std::fill_n(dU_.component(c), dU_.layout().volume(), 0.0);
+  for (int c = 0; c < ncomp_; ++c) std::fill_n(dU_.component(c), dU_.layout().volume(), 0.0);
   for (int d = 0; d < 3; ++d) {
     if (!active_[d]) continue;
     if (dim_ == 1) face_fluxes_d<1>(d, U, amp_scale, w);
@@ -483,7 +540,7 @@ void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double regist
     const core::Field& F = flux_[d];
     const std::ptrdiff_t sf = F.stride(d);
     const double inv_dx = 1.0 / dx_[d];
-    for (int c = 0; c < 5; ++c) {
+    for (int c = 0; c < ncomp_; ++c) {
       const double* f = F.component(c);
       double* r = dU_.component(c);
       for (int k = 0; k < box.n[2]; ++k)
@@ -507,7 +564,7 @@ void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double regist
         }
         if (!mine) continue;
         const std::ptrdiff_t fi = F.index(l[0], l[1], l[2]);
-        for (int c = 0; c < 5; ++c) register_.values_[n * FluxRegister::kMaxComp + c] += register_weight * F.component(c)[fi];
+        for (int c = 0; c < ncomp_; ++c) register_.values_[n * FluxRegister::kMaxComp + c] += register_weight * F.component(c)[fi];
       }
     }
   }
@@ -526,7 +583,7 @@ void CollocatedRK3::advance(core::Field& U, double dt, std::int64_t step) {
   // U + b (S + dt dU − U) so that the weights sum to one exactly (1/3 + 2/3
   // rounds to 1 − 2⁻⁵⁴, which would drain mass and energy by 6e-17 a step).
   auto combine = [&](core::Field& out, const core::Field& Un, double b, const core::Field& S) {
-    for (int c = 0; c < 5; ++c) {
+    for (int c = 0; c < ncomp_; ++c) {
       const double* un = Un.component(c);
       const double* s = S.component(c);
       const double* r = dU_.component(c);
@@ -572,6 +629,7 @@ double CollocatedRK3::stable_dt(const core::Field& U, double cfl) const {
           if (active_[d]) s += (std::abs(v[d]) + cs) / dx_[d];
         rate = std::max(rate, s);
         nu_max = std::max(nu_max, std::max(4.0 / 3.0 * gas.eta(T), gas.kappa(T) / gas.cv()) / r);
+        if (params_.concentration) nu_max = std::max(nu_max, params_.chi);
       }
   const core::Comm comm = dec_->comm();
   rate = comm.max(rate);

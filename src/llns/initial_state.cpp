@@ -4,6 +4,7 @@
 #include <numbers>
 #include <vector>
 
+#include "fluctus/core/error.hpp"
 #include "fluctus/llns/collocated_rk3.hpp"
 
 namespace fluctus::llns {
@@ -18,11 +19,13 @@ void initialise_state(core::Field& U, const core::Decomposition& dec, const Idea
   const double s_rho = std::sqrt(rho0 * gas.mass / dV), s_v = std::sqrt(T0 / (rho0 * dV)),
                s_T = std::sqrt(T0 * T0 / (rho0 * cv * dV));
   const double cs = gas.sound_speed(T0);
+  const bool conc = U.num_components() > kRhoC;
+  const double c0 = init.concentration, s_c = std::sqrt(gas.mass * c0 * (1 - c0) / (rho0 * dV));
   for (int k = 0; k < box.n[2]; ++k)
     for (int j = 0; j < box.n[1]; ++j)
       for (int i = 0; i < box.n[0]; ++i) {
         const int I = box.lo[0] + i, J = box.lo[1] + j, K = box.lo[2] + k;
-        double rho = rho0, T = T0;
+        double rho = rho0, T = T0, c = c0;
         std::array<double, 3> v = init.velocity;
         if (init.kind == "equilibrium") {
           const auto id = static_cast<std::uint64_t>(g.cell_id(I, J, K));
@@ -30,6 +33,7 @@ void initialise_state(core::Field& U, const core::Decomposition& dec, const Idea
           rho += s_rho * n(0);
           for (int a = 0; a < 3; ++a) v[a] += s_v * n(1 + a);
           T += s_T * n(4);
+          if (conc) c += s_c * n(5);
         } else if (init.kind == "sound_wave" || init.kind == "shear_wave") {
           double phase = 0, knorm2 = 0;
           std::array<double, 3> kv{};
@@ -61,6 +65,7 @@ void initialise_state(core::Field& U, const core::Decomposition& dec, const Idea
         U(kJy, i, j, k) = rho * v[1];
         U(kJz, i, j, k) = rho * v[2];
         U(kEnergy, i, j, k) = rho * (cv * T + 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+        if (conc) U(kRhoC, i, j, k) = rho * c;
       }
 }
 
@@ -74,6 +79,17 @@ std::array<double, 5> conserved_totals(const core::Field& U, const core::Decompo
   dec.comm().sum_in_place(sums);
   const double dV = dec.grid().cell_volume();
   return {sums[0] * dV, sums[1] * dV, sums[2] * dV, sums[3] * dV, sums[4] * dV};
+}
+
+double species_total(const core::Field& U, const core::Decomposition& dec) {
+  if (U.num_components() <= kRhoC) throw Error("species_total: the state has no concentration component");
+  const core::Box& box = dec.local_box();
+  std::vector<double> sum(1, 0.0);
+  for (int k = 0; k < box.n[2]; ++k)
+    for (int j = 0; j < box.n[1]; ++j)
+      for (int i = 0; i < box.n[0]; ++i) sum[0] += U(kRhoC, i, j, k);
+  dec.comm().sum_in_place(sum);
+  return sum[0] * dec.grid().cell_volume();
 }
 
 }  // namespace fluctus::llns

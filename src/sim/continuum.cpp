@@ -27,7 +27,8 @@ Continuum::Continuum(const ComponentContext& ctx, const LlnsParams& params, cons
       solver_(std::make_unique<CollocatedRK3>(ctx.decomposition, params)),
       init_(init),
       U_(solver_->make_state()),
-      derived_(ctx.decomposition.make_field({"T", "vx", "vy", "vz"}, 0)) {
+      derived_(params.concentration ? ctx.decomposition.make_field({"T", "vx", "vy", "vz", "c"}, 0)
+                                    : ctx.decomposition.make_field({"T", "vx", "vy", "vz"}, 0)) {
   solver_->set_seed(ctx.rng.seed());
   initialise_state(U_, *dec_, params.gas, init_, ctx.rng);
 }
@@ -75,6 +76,13 @@ ComponentType Continuum::type() {
     s.add({.path = "continuum.cfl", .type = ValueType::kDouble, .default_value = 0.5, .min = 0.0, .max = 1.0,
            .min_exclusive = true, .units = "1",
            .doc = "with run.dt = 0: dt = cfl × the stable step of the initial state; also the warning threshold"});
+    s.add({.path = "continuum.concentration", .type = ValueType::kBool, .default_value = false, .units = "",
+           .doc = "carry a passive concentration c (binary mixture of identical species) as a sixth conserved "
+                  "component rho c (docs/theory.md §2.2)"});
+    s.add({.path = "continuum.chi", .type = ValueType::kDouble, .default_value = 0.0, .min = 0.0,
+           .units = "length^2/time", .doc = "diffusion coefficient of the concentration (> 0 when it is on)"});
+    s.add({.path = "continuum.initial_concentration", .type = ValueType::kDouble, .default_value = 0.5, .min = 0.0,
+           .max = 1.0, .units = "1", .doc = "initial (mean) concentration c"});
     // One set of boundary keys per domain face (docs/theory.md §2.1).
     const std::vector<std::string> kinds(kBoundaryNames.begin(), kBoundaryNames.end());
     for (int d = 0; d < 3; ++d)
@@ -94,6 +102,10 @@ ComponentType Continuum::type() {
         s.add({.path = "continuum.reservoir_density_" + face, .type = ValueType::kDouble, .default_value = 0.0,
                .min = 0.0, .units = "mass/length^3",
                .doc = "density of the reservoir on " + where + " (0: continuum.density)"});
+        s.add({.path = "continuum.wall_concentration_" + face, .type = ValueType::kDouble, .default_value = -1.0,
+               .min = -1.0, .max = 1.0, .units = "1",
+               .doc = "concentration held on the wall (Dirichlet) or of the reservoir on " + where +
+                      " (< 0: no flux of c through a wall; a reservoir uses continuum.initial_concentration)"});
       }
   };
   t.make = [](const ComponentContext& ctx) -> std::unique_ptr<Component> {
@@ -116,6 +128,10 @@ ComponentType Continuum::type() {
     init.amplitude = c.get_double("continuum.wave_amplitude");
     init.mode = c.get_int3("continuum.wave_mode");
     init.cfl = c.get_double("continuum.cfl");
+    p.concentration = c.get_bool("continuum.concentration");
+    p.chi = c.get_double("continuum.chi");
+    init.concentration = c.get_double("continuum.initial_concentration");
+    if (p.concentration && !(p.chi > 0)) c.fail("continuum.chi", "continuum.concentration = true needs chi > 0");
     const core::Decomposition& dec = ctx.decomposition;
     for (int d = 0; d < 3; ++d)
       for (int side = 0; side < 2; ++side) {
@@ -129,6 +145,8 @@ ComponentType Continuum::type() {
         b.temperature = Tw > 0 ? Tw : init.T0;
         b.density = rr > 0 ? rr : init.rho0;
         b.velocity = c.get_double3("continuum.wall_velocity_" + face);
+        b.concentration = c.get_double("continuum.wall_concentration_" + face);
+        if (b.reservoir() && b.concentration < 0) b.concentration = init.concentration;
         if (!dec.grid().active(d)) continue;
         if (b.periodic() && !dec.periodic(d))
           c.fail(key, std::string("grid.periodic is false along ") + "xyz"[d] +
@@ -170,11 +188,13 @@ void Continuum::observables(std::vector<std::pair<std::string, double>>& out) co
   out.emplace_back("continuum.momentum_y", tot[2]);
   out.emplace_back("continuum.momentum_z", tot[3]);
   out.emplace_back("continuum.energy", tot[4]);
+  if (solver_->params().concentration) out.emplace_back("continuum.species_mass", species_total(U_, *dec_));
 }
 
 std::vector<OutputField> Continuum::output_fields() const {
   const core::Box& box = dec_->local_box();
   const IdealGas& gas = solver_->params().gas;
+  const bool conc = solver_->params().concentration;
   for (int k = 0; k < box.n[2]; ++k)
     for (int j = 0; j < box.n[1]; ++j)
       for (int i = 0; i < box.n[0]; ++i) {
@@ -182,25 +202,31 @@ std::vector<OutputField> Continuum::output_fields() const {
         const double v[3] = {U_(kJx, i, j, k) / r, U_(kJy, i, j, k) / r, U_(kJz, i, j, k) / r};
         derived_(0, i, j, k) = (U_(kEnergy, i, j, k) / r - 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])) / gas.cv();
         for (int a = 0; a < 3; ++a) derived_(1 + a, i, j, k) = v[a];
+        if (conc) derived_(4, i, j, k) = U_(kRhoC, i, j, k) / r;
       }
   using namespace core::dimension;
-  return {{"rho", &U_, kRho, kMassDensity},      {"jx", &U_, kJx, kMomentumDensity},
-          {"jy", &U_, kJy, kMomentumDensity},    {"jz", &U_, kJz, kMomentumDensity},
-          {"E", &U_, kEnergy, kEnergyDensity},   {"T", &derived_, 0, kTemperature},
-          {"vx", &derived_, 1, kVelocity},       {"vy", &derived_, 2, kVelocity},
-          {"vz", &derived_, 3, kVelocity}};
+  std::vector<OutputField> out{{"rho", &U_, kRho, kMassDensity},      {"jx", &U_, kJx, kMomentumDensity},
+                               {"jy", &U_, kJy, kMomentumDensity},    {"jz", &U_, kJz, kMomentumDensity},
+                               {"E", &U_, kEnergy, kEnergyDensity},   {"T", &derived_, 0, kTemperature},
+                               {"vx", &derived_, 1, kVelocity},       {"vy", &derived_, 2, kVelocity},
+                               {"vz", &derived_, 3, kVelocity}};
+  if (conc) {
+    out.push_back({"rho_c", &U_, kRhoC, kMassDensity});
+    out.push_back({"c", &derived_, 4, kNone});
+  }
+  return out;
 }
 
 void Continuum::save(io::H5File& file, const std::string& group) const {
   file.create_group(group);
-  static constexpr const char* kNames[5] = {"rho", "jx", "jy", "jz", "E"};
-  for (int c = 0; c < 5; ++c) file.write_field(group + "/" + kNames[c], U_, c, *dec_);
+  static constexpr const char* kNames[6] = {"rho", "jx", "jy", "jz", "E", "rho_c"};
+  for (int c = 0; c < solver_->num_components(); ++c) file.write_field(group + "/" + kNames[c], U_, c, *dec_);
   file.write_attribute(group, "warned", std::int64_t{warned_ ? 1 : 0});
 }
 
 void Continuum::restore(const io::H5File& file, const std::string& group) {
-  static constexpr const char* kNames[5] = {"rho", "jx", "jy", "jz", "E"};
-  for (int c = 0; c < 5; ++c) file.read_field(group + "/" + kNames[c], U_, c, *dec_);
+  static constexpr const char* kNames[6] = {"rho", "jx", "jy", "jz", "E", "rho_c"};
+  for (int c = 0; c < solver_->num_components(); ++c) file.read_field(group + "/" + kNames[c], U_, c, *dec_);
   warned_ = file.read_attribute_int(group, "warned") != 0;
 }
 
@@ -213,7 +239,7 @@ std::optional<Fault> Continuum::check(std::int64_t step) const {
         const double r = U_(kRho, i, j, k);
         double e = U_(kEnergy, i, j, k);
         bool finite = std::isfinite(r) && std::isfinite(e);
-        for (int a = 1; a <= 3; ++a) finite = finite && std::isfinite(U_(a, i, j, k));
+        for (int a = 1; a < U_.num_components(); ++a) finite = finite && std::isfinite(U_(a, i, j, k));
         const double j2 = U_(kJx, i, j, k) * U_(kJx, i, j, k) + U_(kJy, i, j, k) * U_(kJy, i, j, k) +
                           U_(kJz, i, j, k) * U_(kJz, i, j, k);
         const double T = finite && r > 0 ? (e / r - 0.5 * j2 / (r * r)) / gas.cv() : 0;

@@ -26,6 +26,9 @@ struct FaceBoundary {
   double temperature = 1.0;                  ///< T_w of an isothermal wall, or T_r (energy units, k_B = 1)
   std::array<double, 3> velocity{0, 0, 0};   ///< u_w of a wall (its normal component is ignored), or v_r (length/time)
   double density = 1.0;                      ///< ρ_r of a reservoir (mass/length³)
+  /// \brief Concentration c_w of a wall (Dirichlet: c odd about it) or c_r of a
+  /// reservoir (1, must be ≥ 0 there); < 0 on a wall: no diffusive flux of c through it (c even).
+  double concentration = -1.0;
 
   [[nodiscard]] bool periodic() const { return kind == BoundaryKind::kPeriodic; }
   [[nodiscard]] bool wall() const { return kind != BoundaryKind::kPeriodic && kind != BoundaryKind::kReservoir; }
@@ -34,6 +37,8 @@ struct FaceBoundary {
   [[nodiscard]] bool no_slip() const {
     return kind == BoundaryKind::kNoSlipIsothermal || kind == BoundaryKind::kNoSlipAdiabatic || reservoir();
   }
+  /// \brief c is held at `concentration` on the face (Dirichlet): reservoirs and walls with c_w ≥ 0.
+  [[nodiscard]] bool fixed_concentration() const { return reservoir() || (wall() && concentration >= 0); }
   /// \brief Temperature odd about the face value (isothermal walls, reservoirs).
   [[nodiscard]] bool isothermal() const {
     return kind == BoundaryKind::kNoSlipIsothermal || kind == BoundaryKind::kSlipIsothermal || reservoir();

@@ -44,6 +44,12 @@ struct LlnsParams {
   /// \brief The √2 of the noise on wall and reservoir faces and nodes (docs/theory.md
   /// §2.1); false drops it (a broken variant, for tests only).
   bool wall_noise_correction = true;
+  /// \brief Carry a passive concentration c as a sixth conserved component ρc
+  /// (binary mixture of identical species, PHYSICS.md §6; docs/theory.md §2.2).
+  /// false: 5 components, and every number of the run is unchanged.
+  bool concentration = false;
+  /// \brief Diffusion coefficient χ of c (length²/time); must be > 0 when on.
+  double chi = 0.0;
 };
 
 /// \brief Time-integrated fluxes through a chosen set of faces over the last
@@ -68,7 +74,7 @@ class FluxRegister {
   std::vector<double> values_;
 };
 
-/// \brief Advances U = (ρ, j, E) by the RK3 scheme of
+/// \brief Advances U = (ρ, j, E[, ρc]) by the RK3 scheme of
 /// docs/theory.md §2: fourth-order interpolated hyperbolic fluxes, compact
 /// heat and viscous fluxes plus the node part of the stress, stochastic fluxes
 /// on faces and nodes with discrete fluctuation–dissipation balance. Inactive
@@ -85,7 +91,8 @@ class CollocatedRK3 {
 
   /// \brief The run's seed: the key of every stochastic flux.
   void set_seed(std::uint32_t seed);
-  /// \brief A zero state with the solver's layout (5 components, 2 ghost layers).
+  /// \brief A zero state with the solver's layout (5 components, 6 with the
+  /// concentration, 2 ghost layers).
   [[nodiscard]] core::Field make_state() const;
   /// \brief One step of length dt (time units) from step number `step` (keys the noise).
   void advance(core::Field& U, double dt, std::int64_t step);
@@ -94,6 +101,8 @@ class CollocatedRK3 {
   [[nodiscard]] double stable_dt(const core::Field& U, double cfl) const;
 
   [[nodiscard]] const LlnsParams& params() const { return params_; }
+  /// \brief Conserved components of the state: 5, or 6 with the concentration.
+  [[nodiscard]] int num_components() const { return ncomp_; }
   [[nodiscard]] FluxRegister& flux_register() { return register_; }
   /// \brief Cumulative time spent drawing random numbers, in fluxes, in halo exchange (s).
   [[nodiscard]] std::array<double, 3> phase_seconds() const { return seconds_; }
@@ -120,16 +129,17 @@ class CollocatedRK3 {
   int dim_ = 0;               ///< how many
   std::array<double, 3> dx_{};
   double dV_ = 1;
-  core::Field prim_;   ///< v_x, v_y, v_z, T, P, η, κ on cells (ghost 2)
+  core::Field prim_;   ///< v_x, v_y, v_z, T, P, η, κ[, c] on cells (ghost 2)
   core::Field stage_;  ///< RK stage state
   core::Field dU_;     ///< right-hand side on owned cells
   std::array<core::Field, 3> flux_;     ///< face fluxes per direction (5 components)
-  std::array<core::Field, 3> noise_a_, noise_b_;  ///< per d-face: 4 normals (j_x, j_y, j_z, E) per set
+  std::array<core::Field, 3> noise_a_, noise_b_;  ///< per d-face: 4 normals (j_x, j_y, j_z, E) per set, 5 with ρc
   core::Field node_noise_a_, node_noise_b_;       ///< one normal per node per set
   core::Field node_;   ///< node stress T_ba, component 3b + a (flux of j_a through b-faces)
   FluxRegister register_;
   std::array<double, 3> seconds_{};
   bool any_boundary_ = false;  ///< this rank's box touches a non-periodic domain face
+  int ncomp_ = 5;              ///< conserved components (6 with the concentration)
 };
 
 }  // namespace fluctus::llns

@@ -21,15 +21,22 @@ struct ContinuumInit {
   double amplitude = 1e-3;                    ///< relative wave amplitude
   std::array<int, 3> mode{1, 0, 0};           ///< wave mode numbers
   double cfl = 0.0;                           ///< > 0: dt = cfl × stable step (run.dt = 0)
+  double concentration = 0.5;                 ///< initial (mean) c, when the state carries ρc (1)
 };
 
 /// \brief Fills U with the initial state: uniform, a small-amplitude plane
 /// sound or shear wave, or equilibrium fluctuations drawn per cell with the
-/// variances of PHYSICS.md §2.5 (keyed by seed and global cell id).
+/// variances of PHYSICS.md §2.5 (keyed by seed and global cell id). A sixth
+/// component ρc gets c = init.concentration, plus in equilibrium a fluctuation
+/// of variance m c(1 − c)/(ρ ΔV) (PHYSICS.md §6), keyed as the sixth normal of the cell.
 void initialise_state(core::Field& U, const core::Decomposition& dec, const IdealGas& gas,
                       const ContinuumInit& init, const core::Rng& rng);
 
 /// \brief Global totals ΔV Σ U of mass, momentum and energy (collective).
 [[nodiscard]] std::array<double, 5> conserved_totals(const core::Field& U, const core::Decomposition& dec);
+
+/// \brief Global species mass ΔV Σ ρc (mass units) of a state with the
+/// concentration component; collective.
+[[nodiscard]] double species_total(const core::Field& U, const core::Decomposition& dec);
 
 }  // namespace fluctus::llns
