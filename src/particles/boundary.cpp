@@ -6,6 +6,7 @@
 #include <string>
 
 #include "fluctus/core/error.hpp"
+#include "fluctus/particles/particle_store.hpp"
 
 namespace fluctus::particles {
 
@@ -141,19 +142,29 @@ StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBo
   const double* __restrict qx = store.v(0);
   const double* __restrict qy = store.v(1);
   const double* __restrict qz = store.v(2);
-  // Branch-free ballistic move (vectorises), then a pass that only branches
-  // for the few particles that left the box.
+  // One pass: ballistic move, the rare re-trace of a particle that left the
+  // box, and the particle's new cell for the sort (saving it a second read of
+  // the positions).
+  const CellIndexer indexer(cells);
+  std::uint32_t* __restrict cell = store.cell_buffer();
   for (std::size_t i = 0; i < n; ++i) {
-    px[i] += qx[i] * dt;
-    py[i] += qy[i] * dt;
-    pz[i] += qz[i] * dt;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    const bool out = (px[i] < b.lo[0]) | (px[i] >= b.hi[0]) | (py[i] < b.lo[1]) |
-                     (py[i] >= b.hi[1]) | (pz[i] < b.lo[2]) | (pz[i] >= b.hi[2]);
-    if (out) [[unlikely]] trace(store, i, b, bc, dt, mass, rng, step, stats);
+    const double x = px[i] + qx[i] * dt;
+    const double y = py[i] + qy[i] * dt;
+    const double z = pz[i] + qz[i] * dt;
+    px[i] = x;
+    py[i] = y;
+    pz[i] = z;
+    const bool out = (x < b.lo[0]) | (x >= b.hi[0]) | (y < b.lo[1]) | (y >= b.hi[1]) |
+                     (z < b.lo[2]) | (z >= b.hi[2]);
+    if (out) [[unlikely]] {
+      trace(store, i, b, bc, dt, mass, rng, step, stats);
+      cell[i] = indexer.cell_of(px[i], py[i], pz[i]);
+    } else {
+      cell[i] = indexer.cell_of(x, y, z);
+    }
   }
   store.invalidate_sort();
+  store.record_cells();
   return stats;
 }
 

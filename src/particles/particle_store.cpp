@@ -27,6 +27,7 @@ ParticleStore::ParticleStore(std::size_t num_cells)
     : offsets_(num_cells + 1, 0), cursor_(num_cells, 0), num_cells_(num_cells) {}
 
 void ParticleStore::grow(std::size_t n) {
+  cells_recorded_ = false;
   // 32-bit sort keys and cell offsets: one rank holds fewer than 2^32 particles.
   if (n >= std::numeric_limits<std::uint32_t>::max())
     throw Error(ErrorKind::kRuntime, "particles",
@@ -56,6 +57,7 @@ void ParticleStore::resize(std::size_t n) {
   }
   size_ = n;
   sorted_ = false;
+  cells_recorded_ = false;
 }
 
 std::size_t ParticleStore::add(const std::array<double, 3>& position,
@@ -70,6 +72,7 @@ std::size_t ParticleStore::add(const std::array<double, 3>& position,
   id_[i] = id;
   species_[i] = species;
   sorted_ = false;
+  cells_recorded_ = false;
   return i;
 }
 
@@ -84,6 +87,7 @@ void ParticleStore::remove(std::size_t i) {
   species_[i] = species_[last];
   --size_;
   sorted_ = false;
+  cells_recorded_ = false;
 }
 
 namespace {
@@ -112,9 +116,9 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
                 std::to_string(indexer.num_cells()) + " cells, the store " +
                 std::to_string(num_cells_));
   const std::size_t n = size_;
-  const double* __restrict px = x(0);
-  const double* __restrict py = x(1);
-  const double* __restrict pz = x(2);
+  const double* __restrict px = x_[0].data();
+  const double* __restrict py = x_[1].data();
+  const double* __restrict pz = x_[2].data();
   const std::uint64_t* __restrict pid = id_.data();
   std::uint32_t* __restrict key = key_.data();  // the cell of particle i, then src
   std::uint32_t* const src = key;  // (based on key: the same array, renamed once it holds sources)
@@ -122,13 +126,19 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   std::uint32_t* __restrict cur = cursor_.data();
   double* scr = scratch_.data();
 
-  // 1. Cell of every particle and the histogram (off[c + 1] counts cell c).
+  // 1. Cell of every particle (unless the streaming loop recorded them) and
+  // the histogram (off[c + 1] counts cell c).
   std::fill(offsets_.begin(), offsets_.end(), 0u);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t c = indexer.cell_of(px[i], py[i], pz[i]);
-    key[i] = c;
-    ++off[c + 1];
+  if (cells_recorded_) {
+    for (std::size_t i = 0; i < n; ++i) ++off[key[i] + 1];
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t c = indexer.cell_of(px[i], py[i], pz[i]);
+      key[i] = c;
+      ++off[c + 1];
+    }
   }
+  cells_recorded_ = false;  // key_ becomes the source indices
   // 2. Exclusive prefix sum: cell c starts at off[c].
   for (std::size_t c = 0; c < num_cells_; ++c) {
     off[c + 1] += off[c];

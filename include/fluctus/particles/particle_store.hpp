@@ -69,6 +69,7 @@ class ParticleStore {
   void clear() {
     size_ = 0;
     sorted_ = false;
+    cells_recorded_ = false;
   }
   /// \brief Appends one particle; returns its index. Invalidates the sort.
   std::size_t add(const std::array<double, 3>& position, const std::array<double, 3>& velocity,
@@ -77,7 +78,11 @@ class ParticleStore {
   void remove(std::size_t i);
 
   /// \brief Position component d (0..2) of every particle (length units).
-  [[nodiscard]] double* x(int d) { return x_[static_cast<std::size_t>(d)].data(); }
+  /// Non-const access forgets cells recorded by record_cells() (the positions may change).
+  [[nodiscard]] double* x(int d) {
+    cells_recorded_ = false;
+    return x_[static_cast<std::size_t>(d)].data();
+  }
   [[nodiscard]] const double* x(int d) const { return x_[static_cast<std::size_t>(d)].data(); }
   /// \brief Velocity component d (0..2) of every particle (length/time units).
   [[nodiscard]] double* v(int d) { return v_[static_cast<std::size_t>(d)].data(); }
@@ -94,6 +99,15 @@ class ParticleStore {
   /// v(d) pointers taken before the sort are invalid after it.
   /// O(N + cells), allocation-free once capacity is reached.
   void sort_by_cell(const CellIndexer& indexer);
+  /// \brief A buffer of size() 32-bit words for the cell of every particle,
+  /// for a pass that computes positions anyway (the streaming loop) to fill
+  /// instead of the sort re-reading them; call record_cells() when it is full.
+  /// Valid until the next add/remove/resize/reserve or sort.
+  [[nodiscard]] std::uint32_t* cell_buffer() { return key_.data(); }
+  /// \brief Declares cell_buffer() filled with CellIndexer::cell_of of the current
+  /// positions: the next sort_by_cell uses it. Forgotten on any non-const x()
+  /// access, add, remove, resize or reserve, so a stale buffer is never used.
+  void record_cells() { cells_recorded_ = true; }
   /// \brief True if the cell ranges are valid (no particle added, removed or moved since the sort).
   [[nodiscard]] bool sorted() const { return sorted_; }
   /// \brief Marks the cell ranges stale (call after moving particles).
@@ -124,6 +138,7 @@ class ParticleStore {
   std::size_t size_ = 0;
   std::size_t num_cells_ = 0;
   bool sorted_ = false;
+  bool cells_recorded_ = false;  // key_ holds every particle's cell (record_cells)
 };
 
 }  // namespace fluctus::particles

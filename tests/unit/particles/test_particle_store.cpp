@@ -93,6 +93,44 @@ TEST(ParticleStore, CountingSortPutsEveryParticleInItsCellOrderedById) {
   EXPECT_EQ(total, 1000u);
 }
 
+// The sort uses cells recorded by the caller (the streaming loop) and never a
+// stale record: a non-const position access or an add forgets it.
+TEST(ParticleStore, RecordedCellsAreUsedAndForgottenWhenPositionsMayChange) {
+  Fixture f;
+  f.fill(500);
+  const auto before = by_id(f.store);
+  const auto record = [&f](bool true_cells) {
+    const ParticleStore& cs = f.store;
+    std::uint32_t* cell = f.store.cell_buffer();
+    for (std::size_t i = 0; i < cs.size(); ++i)
+      cell[i] = true_cells ? f.idx.cell_of(cs.x(0)[i], cs.x(1)[i], cs.x(2)[i]) : 0u;
+    f.store.record_cells();
+  };
+  record(true);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  EXPECT_TRUE(same_particles(before, f.store));
+  // A wrong record (everyone in cell 0) is used as given: the check rejects it.
+  record(false);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_FALSE(sorted_by_cell(f.store, f.idx));
+  EXPECT_EQ(f.store.cell_count(0), 500u);
+  // ... but not after x() was handed out for writing, nor after an add.
+  record(false);
+  (void)f.store.x(1);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  record(false);
+  f.store.add({0.0, 1.0, 3.0}, {0.0, 0.0, 0.0}, 9999);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  // The sort consumes the record: a second sort recomputes the cells.
+  record(true);
+  f.store.sort_by_cell(f.idx);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+}
+
 TEST(ParticleStore, SortAfterMovingKeepsOrderAndValues) {
   Fixture f;
   f.fill(2000);
