@@ -13,6 +13,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <vector>
 
 #include "fluctus/analysis/linear_stochastic_rk3.hpp"
 #include "fluctus/analysis/structure_factor.hpp"
@@ -153,4 +155,155 @@ TEST(LlnsConcentration, EquilibriumStructureFactor) {
   EXPECT_GT(good.checks, 10);
   const Outcome broken = equilibrium(1.1);  // S_cc × 1.21
   EXPECT_GT(broken.failures, 0) << "the broken variant passed: the check cannot fail";
+}
+
+namespace {
+
+// Giant fluctuations (PHYSICS.md §6). Slip walls in y hold c = c_lo, c_hi
+// (the steady profile c̄ is linear, ∇c̄ = (c_hi − c_lo)/L_y), x periodic; S_cc
+// of the y-summed c at k = (k_x, 0) ⟂ ∇c̄. With free-slip walls and Dirichlet
+// c the linearised problem separates in the sine modes sin(nπy/L) of both v_y
+// and δc, so each is a bulk mode of k_n² = k_x² + k_y,n² with sin²θ = k_x²/k_n²
+// and S_n − S_eq = k_B T |∇c̄|² sin²θ/(ρ χ (χ + ν) k_n⁴); the y sum projects
+// onto the odd n with weights w_n (Σ w_n = 1). The prediction uses the
+// discrete symbols k̃ = 2 sin(kΔx/2)/Δx and the discrete sine modes
+// sin(nπ(j + ½)/N_y) of the odd ghosts, w_n = 2/(N_y² sin²(nπ/2N_y)).
+struct GiantMode {
+  double k = 0, excess = 0, se = 0, predicted = 0, bulk = 0;
+};
+
+std::vector<GiantMode> giant(int nx, int ny, double chi, double eta, std::int64_t steps, std::int64_t every,
+                             int batches, int max_mode) {
+  const core::Grid grid({nx, ny, 1}, {double(nx), double(ny), 1000.0});
+  core::Decomposition dec(grid, core::Comm::world(), {true, false, true});
+  llns::LlnsParams p = concentration_params(chi);
+  p.gas.hard_sphere = false;
+  p.gas.eta0 = eta;
+  p.gas.kappa0 = eta;
+  const double c_lo = 0.1, c_hi = 0.9;
+  for (int side = 0; side < 2; ++side) {
+    p.boundaries[1][side].kind = llns::BoundaryKind::kSlipAdiabatic;
+    p.boundaries[1][side].concentration = side ? c_hi : c_lo;
+  }
+  llns::CollocatedRK3 solver(dec, p);
+  solver.set_seed(kSeed);
+  core::Field U = solver.make_state();
+  llns::initialise_state(U, dec, p.gas, llns::ContinuumInit{}, core::Rng(kSeed));
+  const core::Box& box = dec.local_box();
+  // The exact steady profile: linear through the wall values on the wall faces.
+  std::vector<double> cbar(ny);
+  for (int j = 0; j < ny; ++j) cbar[j] = c_lo + (c_hi - c_lo) * (j + 0.5) / ny;
+  for (int j = 0; j < box.n[1]; ++j)
+    for (int i = 0; i < box.n[0]; ++i) U(llns::kRhoC, i, j, 0) = U(llns::kRho, i, j, 0) * cbar[box.lo[1] + j];
+  const double dt = 0.5 * solver.stable_dt(U, 1.0);
+  const double dV = grid.cell_volume(), V = dV * nx * ny;
+  std::vector<double> sum(max_mode + 1, 0.0), bsum(max_mode + 1, 0.0), bsum2(max_mode + 1, 0.0);
+  const std::int64_t per_batch = steps / every / batches;
+  std::int64_t in_batch = 0, step = 0;
+  for (std::int64_t s = 0; s < steps / 5; ++s) solver.advance(U, dt, step++);
+  std::vector<double> colsum(nx);
+  for (std::int64_t s = 0; s < steps; ++s) {
+    solver.advance(U, dt, step++);
+    if ((s + 1) % every != 0) continue;
+    for (int i = 0; i < nx; ++i) {
+      colsum[i] = 0;
+      for (int j = 0; j < ny; ++j) colsum[i] += U(llns::kRhoC, i, j, 0) / U(llns::kRho, i, j, 0);
+    }
+    for (int m = 1; m <= max_mode; ++m) {
+      double re = 0, im = 0;
+      for (int i = 0; i < nx; ++i) {
+        const double ph = 2 * M_PI * m * (i + 0.5) / nx;
+        re += colsum[i] * std::cos(ph);
+        im -= colsum[i] * std::sin(ph);
+      }
+      sum[m] += dV * dV / V * (re * re + im * im);
+    }
+    if (++in_batch == per_batch) {
+      for (int m = 1; m <= max_mode; ++m) {
+        const double b = sum[m] / static_cast<double>(per_batch);
+        bsum[m] += b;
+        bsum2[m] += b * b;
+        sum[m] = 0;
+      }
+      in_batch = 0;
+    }
+  }
+  double s_eq = 0;  // the y-sum of independent cells: the mean of m c̄(1 − c̄)/ρ, ρ = 1
+  for (int j = 0; j < ny; ++j) s_eq += p.gas.mass * cbar[j] * (1 - cbar[j]) / ny;
+  const double grad = (c_hi - c_lo) / ny, nu = eta, T = 1.0, rho = 1.0;
+  const double amp = T * grad * grad / (rho * chi * (chi + nu));
+  std::vector<GiantMode> out;
+  for (int m = 1; m <= max_mode; ++m) {
+    GiantMode g;
+    const double mean = bsum[m] / batches, var = (bsum2[m] / batches - mean * mean) / (batches - 1);
+    g.k = 2 * M_PI * m / nx;
+    const double kx = 2 * std::sin(0.5 * g.k);
+    for (int n = 1; n <= ny; n += 2) {
+      const double sn = std::sin(n * M_PI / (2.0 * ny)), ky = 2 * sn, k2 = kx * kx + ky * ky;
+      g.predicted += 2.0 / (ny * ny * sn * sn) * amp * (kx * kx / k2) / (k2 * k2);
+    }
+    g.bulk = amp / (kx * kx * kx * kx);
+    g.excess = mean - s_eq;
+    g.se = std::sqrt(var);
+    out.push_back(g);
+    std::printf("  k = %.4f (kL = %.1f): S - S_eq = %.5g +- %.3g; prediction %.5g (z %.2f), bulk k^-4 law %.5g\n", g.k,
+                g.k * ny, g.excess, g.se, g.predicted, (g.excess - g.predicted) / g.se, g.bulk);
+  }
+  std::printf("  S_eq = %.4f, dt = %.4g, %lld snapshots in %d batches\n", s_eq, dt,
+              static_cast<long long>(steps / every), batches);
+  return out;
+}
+
+// Weighted least-squares slope of ln y against ln k (σ of ln y: se/y) and its standard error.
+std::pair<double, double> log_slope(const std::vector<GiantMode>& m, bool predicted) {
+  double sw = 0, sx = 0, sy = 0;
+  std::vector<double> x, y, w;
+  for (const GiantMode& g : m) {
+    x.push_back(std::log(g.k));
+    y.push_back(std::log(predicted ? g.predicted : g.excess));
+    const double sl = g.se / g.predicted;
+    w.push_back(1 / (sl * sl));
+  }
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sw += w[i];
+    sx += w[i] * x[i];
+    sy += w[i] * y[i];
+  }
+  const double xm = sx / sw, ym = sy / sw;
+  double sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += w[i] * (x[i] - xm) * (x[i] - xm);
+    sxy += w[i] * (x[i] - xm) * (y[i] - ym);
+  }
+  return {sxy / sxx, 1 / std::sqrt(sxx)};
+}
+
+}  // namespace
+
+// About 2.5 min in Release (ctest label `long`).
+TEST(LlnsConcentration, GiantFluctuations) {
+  const char* env = std::getenv("FLUCTUS_GIANT_STEPS");
+  const std::int64_t steps = env ? std::atoll(env) : 100000;
+  // 64², χ = 0.2, ν = 0.5, c from 0.1 to 0.9 across L_y = 64.
+  const std::vector<GiantMode> all = giant(64, 64, 0.2, 0.5, steps, 5, 20, 8);
+  // The checked range: modes 2-4 (kL = 13-25, the excess 0.2-3 S_eq and > 3σ);
+  // mode 1 (kL = 6) relaxes in about a batch, modes ≥ 5 are below 0.1 S_eq.
+  const std::vector<GiantMode> used(all.begin() + 1, all.begin() + 4);
+  double sw = 0, sr = 0;
+  for (const GiantMode& g : used) {
+    const double r = g.excess / g.predicted, sr_ = g.se / g.predicted;
+    sw += 1 / (sr_ * sr_);
+    sr += r / (sr_ * sr_);
+  }
+  const double A = sr / sw, sA = 1 / std::sqrt(sw);
+  const auto [slope, s_slope] = log_slope(used, false);
+  const auto [slope_th, unused] = log_slope(used, true);
+  (void)unused;
+  std::printf("  amplitude (S - S_eq)/prediction = %.3f +- %.3f; slope of ln(S - S_eq) vs ln k = %.2f +- %.2f "
+              "(prediction %.2f, bulk -4)\n", A, sA, slope, s_slope, slope_th);
+  EXPECT_LT(std::abs(A - 1), 4 * sA);
+  EXPECT_LT(std::abs(A - 1), 0.2);
+  EXPECT_GT(A / sA, 4) << "no giant fluctuations: S = S_eq would pass";
+  EXPECT_LT(std::abs(slope - slope_th), 4 * s_slope);
+  EXPECT_LT(std::abs(slope + 4), 4 * s_slope);
 }
