@@ -23,7 +23,8 @@ Continuum::Continuum(const ComponentContext& ctx, const LlnsParams& params, cons
     : dec_(&ctx.decomposition),
       log_(&ctx.log),
       timers_(&ctx.timers),
-      phase_(ctx.timers.phase("continuum")),
+      phases_{ctx.timers.phase("continuum.rng"), ctx.timers.phase("continuum.fluxes"),
+              ctx.timers.phase("continuum.halo")},
       solver_(std::make_unique<CollocatedRK3>(ctx.decomposition, params)),
       init_(init),
       U_(solver_->make_state()),
@@ -170,7 +171,8 @@ ComponentType Continuum::type() {
 std::optional<double> Continuum::suggested_dt() const { return solver_->stable_dt(U_, init_.cfl); }
 
 void Continuum::advance(std::int64_t step, double /*time*/, double dt) {
-  auto t = core::Timers::Scope(*timers_, phase_);
+  // The Simulation times the whole step as phase "continuum"; its parts come
+  // from the solver's own clocks.
   if (!warned_) {
     warned_ = true;
     const double limit = solver_->stable_dt(U_, 1.0);
@@ -178,7 +180,10 @@ void Continuum::advance(std::int64_t step, double /*time*/, double dt) {
       log_->warn("run.dt = " + std::to_string(dt) + " exceeds the advective/diffusive stability limit " +
                  std::to_string(limit) + " of the initial state (continuum)");
   }
+  const auto before = solver_->phase_seconds();
   solver_->advance(U_, dt, step);
+  const auto after = solver_->phase_seconds();
+  for (std::size_t p = 0; p < 3; ++p) timers_->add(phases_[p], after[p] - before[p]);
 }
 
 void Continuum::observables(std::vector<std::pair<std::string, double>>& out) const {

@@ -39,7 +39,7 @@ class Continuum final : public Component {
   const core::Decomposition* dec_;
   const core::Log* log_;
   core::Timers* timers_;
-  std::size_t phase_;
+  std::array<std::size_t, 3> phases_;  ///< timer phases continuum.rng, .fluxes, .halo
   std::unique_ptr<llns::CollocatedRK3> solver_;
   llns::ContinuumInit init_;
   core::Field U_;
