@@ -20,3 +20,4 @@ add_test(NAME test_llns_concentration COMMAND test_llns_concentration --gtest_fi
 set_tests_properties(test_llns_concentration PROPERTIES LABELS regression TIMEOUT 300)
 add_test(NAME test_llns_concentration_giant COMMAND test_llns_concentration --gtest_filter=LlnsConcentration.GiantFluctuations)
 set_tests_properties(test_llns_concentration_giant PROPERTIES LABELS "regression;long" TIMEOUT 1800)
+fluctus_add_test(test_llns_walls_2d SOURCES test_llns_walls_2d.cpp LABELS regression)
