@@ -538,13 +538,7 @@ void DynamicStructureFactor::save(io::H5File& file, const std::string& group) co
   file.write_attribute(group, "formatVersion", kFormatVersion);
   file.write_attribute(group, "cells", std::vector<std::int64_t>{m.grid.cells(0), m.grid.cells(1), m.grid.cells(2)});
   file.write_attribute(group, "modes", flat_modes(m.modes));
-  std::vector<std::string> as, bs;
-  for (const VariablePair& p : m.pairs) {
-    as.push_back(p.a);
-    bs.push_back(p.b);
-  }
-  file.write_attribute(group, "pairs_a", as);
-  file.write_attribute(group, "pairs_b", bs);
+  write_pair_attributes(file, group, m.pairs);
   file.write_attribute(group, "max_lag", m.L);
   file.write_attribute(group, "batch_size", m.batch_size);
   file.write_attribute(group, "samples", m.samples);
@@ -575,12 +569,7 @@ void DynamicStructureFactor::restore(const io::H5File& file, const std::string& 
       std::vector<std::int64_t>{m.grid.cells(0), m.grid.cells(1), m.grid.cells(2)})
     fail("it was saved on another grid");
   if (file.read_attribute_ints(group, "modes") != flat_modes(m.modes)) fail("it follows other modes");
-  std::vector<std::string> as, bs;
-  for (const VariablePair& p : m.pairs) {
-    as.push_back(p.a);
-    bs.push_back(p.b);
-  }
-  if (file.read_attribute_strings(group, "pairs_a") != as || file.read_attribute_strings(group, "pairs_b") != bs)
+  if (!same_pair_attributes(file, group, m.pairs))
     fail("it holds other pairs of variables");
   if (file.read_attribute_int(group, "max_lag") != m.L) fail("it has another max_lag");
   if (file.read_attribute_int(group, "batch_size") != m.batch_size) fail("it has another batch_size");

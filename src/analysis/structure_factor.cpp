@@ -53,6 +53,28 @@
 namespace fluctus::analysis {
 
 namespace {
+std::array<std::vector<std::string>, 2> split_pairs(const std::vector<VariablePair>& pairs) {
+  std::array<std::vector<std::string>, 2> ab;
+  for (const VariablePair& p : pairs) {
+    ab[0].push_back(p.a);
+    ab[1].push_back(p.b);
+  }
+  return ab;
+}
+}  // namespace
+
+void write_pair_attributes(io::H5File& file, const std::string& group, const std::vector<VariablePair>& pairs) {
+  const auto ab = split_pairs(pairs);
+  file.write_attribute(group, "pairs_a", ab[0]);
+  file.write_attribute(group, "pairs_b", ab[1]);
+}
+
+bool same_pair_attributes(const io::H5File& file, const std::string& group, const std::vector<VariablePair>& pairs) {
+  const auto ab = split_pairs(pairs);
+  return file.read_attribute_strings(group, "pairs_a") == ab[0] && file.read_attribute_strings(group, "pairs_b") == ab[1];
+}
+
+namespace {
 
 constexpr double kPi = 3.14159265358979323846264338327950288;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -842,15 +864,10 @@ void StructureFactor::write(io::H5File& file, const std::string& group) const {
   file.write_attribute(group, "cells", as_i64(m.grid.cells()));
   file.write_attribute(group, "lengths", std::vector<double>{m.grid.length(0), m.grid.length(1), m.grid.length(2)});
   file.write_attribute(group, "dimension", m.grid.dimension());
-  std::vector<std::string> names, as, bs;
-  for (const VariablePair& p : m.pairs) {
-    names.push_back(p.name());
-    as.push_back(p.a);
-    bs.push_back(p.b);
-  }
+  std::vector<std::string> names;
+  for (const VariablePair& p : m.pairs) names.push_back(p.name());
   file.write_attribute(group, "pairs", names);
-  file.write_attribute(group, "pairs_a", as);
-  file.write_attribute(group, "pairs_b", bs);
+  write_pair_attributes(file, group, m.pairs);
   file.write_attribute(group, "convention",
                        "S_ab(k) = <dU_a(k) dU_b(k)*>, dU(k) = (dV/sqrt(V)) sum_j (U_j - mean) exp(-i k.x_j), "
                        "x_j the position of value j (staggered values at the low face); k_d = 2 pi m_d / L_d, "
@@ -942,13 +959,7 @@ void StructureFactor::save(io::H5File& file, const std::string& group) const {
   file.write_attribute(group, "format", kFormat);
   file.write_attribute(group, "formatVersion", kFormatVersion);
   file.write_attribute(group, "cells", as_i64(m.grid.cells()));
-  std::vector<std::string> as, bs;
-  for (const VariablePair& p : m.pairs) {
-    as.push_back(p.a);
-    bs.push_back(p.b);
-  }
-  file.write_attribute(group, "pairs_a", as);
-  file.write_attribute(group, "pairs_b", bs);
+  write_pair_attributes(file, group, m.pairs);
   file.write_attribute(group, "snapshots", m.snapshots);
   file.write_attribute(group, "batches", m.batches);
   file.write_attribute(group, "batch_fill", m.fill);
@@ -975,12 +986,7 @@ void StructureFactor::restore(const io::H5File& file, const std::string& group) 
     fail("no saved structure factor there");
   if (file.read_attribute_int(group, "formatVersion") != kFormatVersion) fail("unknown format version");
   if (file.read_attribute_ints(group, "cells") != as_i64(m.grid.cells())) fail("it was saved on another grid");
-  std::vector<std::string> as, bs;
-  for (const VariablePair& p : m.pairs) {
-    as.push_back(p.a);
-    bs.push_back(p.b);
-  }
-  if (file.read_attribute_strings(group, "pairs_a") != as || file.read_attribute_strings(group, "pairs_b") != bs)
+  if (!same_pair_attributes(file, group, m.pairs))
     fail("it holds other pairs of variables");
   if (file.read_attribute_int(group, "batch_size") != m.batch_size)
     fail("it was saved with batch_size " + std::to_string(file.read_attribute_int(group, "batch_size")) +

@@ -88,6 +88,12 @@ struct VariablePair {
   [[nodiscard]] std::string name() const { return a + "," + b; }
 };
 
+/// \brief Writes the pairs as the string-array attributes `pairs_a` and `pairs_b` of `group`.
+void write_pair_attributes(io::H5File& file, const std::string& group, const std::vector<VariablePair>& pairs);
+/// \brief True if `group`'s `pairs_a`, `pairs_b` attributes name exactly `pairs`, in order.
+[[nodiscard]] bool same_pair_attributes(const io::H5File& file, const std::string& group,
+                                        const std::vector<VariablePair>& pairs);
+
 /// \brief How FFTW plans. kEstimate (the default) picks a plan by heuristics
 /// in microseconds and always the same one, so results are reproducible to
 /// the bit across runs and after a restart. kMeasure times candidate plans
