@@ -194,6 +194,9 @@ void expect_equilibrium(const Variances& s, bool slip, bool adiabatic) {
   for (int v = 0; v < kVars; ++v) {
     int where = 0;
     EXPECT_LT(worst_deviation(s, v, where), 4.0) << kVarNames[v] << " in cell " << where;
+    // A sanity bound, not the test: the +0.02 allows the scheme's finite-Δt
+    // correction to the continuum variance (≲ 1% at this dt in the periodic
+    // exact theory); the statistical check is wall cells against the bulk above.
     EXPECT_NEAR(s.bulk[v] / theory[v], 1.0, 4 * s.bulk_sigma[v] / theory[v] + 0.02) << kVarNames[v];
   }
 #else
