@@ -67,12 +67,16 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
     // Random numbers are keyed by the GLOBAL linear cell id of the particle
     // grid, so a cell collides the same way whichever rank owns it.
     const std::uint64_t cell_id = ctx.global_cell_id(c);
+    if (ncand > 0) {
+      if (order_.size() < n) order_.resize(2 * n);
+      store.cell_id_order(c, order_.data());
+    }
     for (std::uint32_t k = 0; k < ncand; ++k) {
       const auto a = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 0, 2 * k);
-      const std::uint32_t i = begin + pick(a[0], n);
+      const std::uint32_t ii = pick(a[0], n);
       std::uint32_t jj = pick(a[1], n - 1);
-      jj += static_cast<std::uint32_t>(begin + jj >= i);
-      const std::uint32_t j = begin + jj;
+      jj += static_cast<std::uint32_t>(jj >= ii);
+      const std::uint32_t i = order_[ii], j = order_[jj];
       const double gx = vx[i] - vx[j], gy = vy[i] - vy[j], gz = vz[i] - vz[j];
       const double vr = std::sqrt(gx * gx + gy * gy + gz * gz);
       if (vr > vr_max) vr_max = vr;

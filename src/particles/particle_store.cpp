@@ -6,6 +6,7 @@
 #include <bit>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -210,7 +211,6 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
       }
       put(i, carry);
     }
-    order_cells_by_id();
     sorted_ = true;
     return;
   }
@@ -284,56 +284,52 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   }
 
   if (!far_.empty()) throw Error("ParticleStore::sort_by_cell: internal error, a particle found no slot");
-  // 5. Order by id within each cell.
-  order_cells_by_id();
   sorted_ = true;
 }
 
-void ParticleStore::order_cells_by_id() {
-  // The previous sort left every cell ordered by id, so a cell now holds a
-  // few sorted runs (the particles that stayed and those that arrived from
-  // each neighbour): insertion sort moves each arrival past the few larger
-  // ids before it. The id order makes pair selection independent of how
-  // particles were stored (and of the rank count): the (cell, id) order is
-  // unique, so any correct sort gives bit-identical states.
-  double* __restrict x0 = x_[0].data();
-  double* __restrict x1 = x_[1].data();
-  double* __restrict x2 = x_[2].data();
-  double* __restrict v0 = v_[0].data();
-  double* __restrict v1 = v_[1].data();
-  double* __restrict v2 = v_[2].data();
-  std::uint64_t* __restrict id = id_.data();
-  std::uint8_t* __restrict sp = species_.data();
-  const std::uint32_t* off = offsets_.data();
-  for (std::size_t c = 0; c < num_cells_; ++c) {
-    const std::uint32_t b = off[c], e = off[c + 1];
-    for (std::uint32_t k = b + 1; k < e; ++k) {
-      const std::uint64_t h = id[k];
-      if (h >= id[k - 1]) continue;
-      const double a0 = x0[k], a1 = x1[k], a2 = x2[k], b0 = v0[k], b1 = v1[k], b2 = v2[k];
-      const std::uint8_t s = sp[k];
-      std::uint32_t m = k;
-      do {
-        x0[m] = x0[m - 1];
-        x1[m] = x1[m - 1];
-        x2[m] = x2[m - 1];
-        v0[m] = v0[m - 1];
-        v1[m] = v1[m - 1];
-        v2[m] = v2[m - 1];
-        id[m] = id[m - 1];
-        sp[m] = sp[m - 1];
-        --m;
-      } while (m > b && id[m - 1] > h);
-      x0[m] = a0;
-      x1[m] = a1;
-      x2[m] = a2;
-      v0[m] = b0;
-      v1[m] = b1;
-      v2[m] = b2;
-      id[m] = h;
-      sp[m] = s;
-    }
+namespace {
+
+// order[rank of id[k] among id[0, n)] = b + k for n <= kRankBlock unique ids.
+// The ranks of all k at once: two 8-lane vectors of ids (padded with the
+// largest id), and for each j a compare of id[j] against all of them; GCC
+// vector extensions, cloned per ISA (64-bit unsigned compares need AVX2 or AVX-512).
+constexpr std::uint32_t kRankBlock = 16;
+using U64x8 = std::uint64_t __attribute__((vector_size(64)));
+using I64x8 = std::int64_t __attribute__((vector_size(64)));
+__attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small(const std::uint64_t* id,
+                                                                              std::uint32_t n, std::uint32_t b,
+                                                                              std::uint32_t* order) {
+  alignas(64) std::uint64_t pad[kRankBlock];
+  for (std::uint32_t j = 0; j < kRankBlock; ++j) pad[j] = j < n ? id[j] : std::numeric_limits<std::uint64_t>::max();
+  U64x8 lo, hi;
+  std::memcpy(&lo, pad, sizeof lo);
+  std::memcpy(&hi, pad + 8, sizeof hi);
+  I64x8 rlo{}, rhi{};
+  for (std::uint32_t j = 0; j < n; ++j) {
+    const U64x8 bj = U64x8{} + pad[j];
+    rlo -= static_cast<I64x8>(bj < lo);  // -1 where id[j] is below lane k's id
+    rhi -= static_cast<I64x8>(bj < hi);
   }
+  alignas(64) std::int64_t rank[kRankBlock];
+  std::memcpy(rank, &rlo, sizeof rlo);
+  std::memcpy(rank + 8, &rhi, sizeof rhi);
+  for (std::uint32_t k = 0; k < n; ++k) order[rank[k]] = b + k;
+}
+
+}  // namespace
+
+void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
+  // Not stored in id order: the sort would then move most particles a second
+  // time (an insertion sort per cell cost as much as the permutation), while
+  // the ranks are a few vector compares on the cell's ids, only where needed.
+  const std::uint32_t b = offsets_[c], n = offsets_[c + 1] - b;
+  if (n <= kRankBlock) {
+    rank_small(id_.data() + b, n, b, order);
+    return;
+  }
+  for (std::uint32_t k = 0; k < n; ++k) order[k] = b + k;
+  const std::uint64_t* all = id_.data();
+  std::sort(order, order + n, [all](std::uint32_t p, std::uint32_t q) { return all[p] < all[q]; });
 }
 
 double ParticleStore::bytes_per_particle() const {

@@ -2,9 +2,34 @@
 /// \brief Cell sums of mass, momentum and energy.
 #include "fluctus/particles/sampling.hpp"
 
+#include <iterator>
+#include <vector>
+
 #include "fluctus/core/error.hpp"
 
 namespace fluctus::particles {
+
+namespace {
+
+// A cell's slots in id order, so that the sums (rounded in that order) are the
+// same however the cell's particles are stored, on any rank count. Cells of
+// up to 64 particles use a buffer on the stack, larger ones a vector that
+// keeps its capacity between cells.
+struct IdOrder {
+  std::uint32_t small[64];
+  std::vector<std::uint32_t> large;
+  const std::uint32_t* of(const ParticleStore& store, std::size_t c) {
+    std::uint32_t* out = small;
+    if (store.cell_count(c) > std::size(small)) {
+      if (large.size() < store.cell_count(c)) large.resize(2 * store.cell_count(c));
+      out = large.data();
+    }
+    store.cell_id_order(c, out);
+    return out;
+  }
+};
+
+}  // namespace
 
 const std::vector<std::string>& hydro_component_names() {
   static const std::vector<std::string> kNames{"rho", "jx", "jy", "jz", "E"};
@@ -33,12 +58,15 @@ void sample_hydro(const ParticleStore& store, const core::Grid& cells, double ma
   double* jy = out.origin(2);
   double* jz = out.origin(3);
   double* en = out.origin(4);
+  IdOrder order;
   std::size_t c = 0;
   for (int k = 0; k < cells.cells(2); ++k)
     for (int j = 0; j < cells.cells(1); ++j)
       for (int i = 0; i < cells.cells(0); ++i, ++c) {
         double sx = 0, sy = 0, sz = 0, s2 = 0;
-        for (std::uint32_t p = store.cell_begin(c); p < store.cell_end(c); ++p) {
+        const std::uint32_t* in = order.of(store, c);
+        for (std::uint32_t q = 0; q < store.cell_count(c); ++q) {
+          const std::uint32_t p = in[q];
           sx += vx[p];
           sy += vy[p];
           sz += vz[p];
@@ -76,13 +104,16 @@ void sample_onto_hydro(const ParticleStore& store, const core::Grid& cells, cons
     for (int k = 0; k < hb.n[2]; ++k)
       for (int j = 0; j < hb.n[1]; ++j)
         for (int i = 0; i < hb.n[0]; ++i) out(c, i, j, k) = 0.0;
+  IdOrder order;
   std::size_t c = 0;
   for (int k = 0; k < cells.cells(2); ++k)
     for (int j = 0; j < cells.cells(1); ++j)
       for (int i = 0; i < cells.cells(0); ++i, ++c) {
         double sx = 0, sy = 0, sz = 0, s2 = 0;
         std::uint32_t n1 = 0;
-        for (std::uint32_t p = store.cell_begin(c); p < store.cell_end(c); ++p) {
+        const std::uint32_t* in = order.of(store, c);
+        for (std::uint32_t q = 0; q < store.cell_count(c); ++q) {
+          const std::uint32_t p = in[q];
           sx += vx[p];
           sy += vy[p];
           sz += vz[p];

@@ -5,8 +5,8 @@
 // energy (momentum: of sqrt(2 m N E), the momentum scale), 2e-13, i.e.
 // 2e-17 per step; the measured drift is ~5e-15. Variants that must fail the
 // same check: diffuse walls at the gas temperature (energy exchanged with
-// the walls), and one particle's velocity changed by 1 part in 10^9 halfway
-// through (ΔE/E ~ 2e-9/N ~ 6e-13).
+// the walls), and the velocity of the particle with the largest |v_x| changed
+// by 1 part in 10^9 halfway through (ΔE/E ~ 2e-9 v_x²/Σv² ~ 1e-11).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -40,7 +40,13 @@ Drift run(const DomainBoundaries& bc, bool perturb) {
   Drift d{0, 0, 0};
   for (int s = 0; s < 10000; ++s) {
     dsmc.step(dt);
-    if (perturb && s == 5000) dsmc.store().v(0)[17] *= 1.0 + 1e-9;
+    if (perturb && s == 5000) {
+      double* vx = dsmc.store().v(0);
+      std::size_t fastest = 0;
+      for (std::size_t i = 1; i < dsmc.store().size(); ++i)
+        if (std::fabs(vx[i]) > std::fabs(vx[fastest])) fastest = i;
+      vx[fastest] *= 1.0 + 1e-9;
+    }
     if (s % 100 == 99) {
       const ParticleTotals t = totals(dsmc.store(), p.mass);
       d.energy = std::fmax(d.energy, std::fabs(t.kinetic_energy - t0.kinetic_energy) / t0.kinetic_energy);
@@ -74,7 +80,7 @@ TEST(DsmcConservation, SpecularBoxConservesEnergy) {
 TEST(DsmcConservation, BrokenVariantsFail) {
   const Drift diffuse = run(DomainBoundaries::all(FaceBoundary::diffuse(1.0)), false);
   const Drift kicked = run(DomainBoundaries::all(FaceBoundary::periodic()), true);
-  std::printf("diffuse walls: max |dE|/E = %.3g; one velocity x(1 + 1e-9): max |dE|/E = %.3g\n",
+  std::printf("diffuse walls: max |dE|/E = %.3g; the fastest v_x x(1 + 1e-9): max |dE|/E = %.3g\n",
               diffuse.energy, kicked.energy);
   EXPECT_GT(diffuse.energy, kTol);
   EXPECT_GT(kicked.energy, kTol);

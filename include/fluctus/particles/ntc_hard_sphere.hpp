@@ -22,7 +22,7 @@ namespace fluctus::particles {
 /// isotropically (scatter_isotropic). v_r,max is kept per cell and raised to
 /// any candidate's v_r that exceeds it (before the acceptance test).
 ///
-/// Pairs are drawn by position within the cell's id-ordered range, and every
+/// Pairs are drawn by rank among the cell's ids (ParticleStore::cell_id_order), and every
 /// random number is keyed by (seed, RngPurpose::kCollision, global cell id,
 /// step): candidate k uses Philox blocks 2k (two 32-bit words pick i and j, two
 /// form the acceptance uniform) and 2k+1 (cos θ and φ), the same bits as
@@ -47,6 +47,7 @@ class NtcHardSphere final : public CollisionModel {
   DsmcParams params_;
   std::vector<double> vr_max_;
   std::vector<double> remainder_;
+  std::vector<std::uint32_t> order_;  // a cell's slots in id order (keeps its capacity)
 };
 
 }  // namespace fluctus::particles

@@ -45,13 +45,16 @@ class CellIndexer {
 
 /// \brief Particles as structure of arrays: position x, y, z and velocity
 /// vx, vy, vz (doubles, reduced units), a 64-bit global id (what every random
-/// number of a particle is keyed by, and the order of particles within a
-/// cell) and a species index.
+/// number of a particle is keyed by, and the order in which a cell's
+/// particles are taken, cell_id_order()) and a species index.
 ///
 /// Capacity grows geometrically and never shrinks, so a run whose particle
-/// count is steady allocates nothing per step. sort_by_cell() is a counting
-/// sort that reorders the arrays in place so that the particles of cell c are
-/// contiguous, [cell_begin(c), cell_end(c)), ordered by id within the cell.
+/// count is steady allocates nothing per step. sort_by_cell() is a stable
+/// counting sort that reorders the arrays in place so that the particles of
+/// cell c are contiguous, [cell_begin(c), cell_end(c)). Within a cell they
+/// keep their previous relative order, which depends on the run's history
+/// (and on the rank count); whatever must not, such as pair selection and
+/// cell sums, goes through cell_id_order().
 class ParticleStore {
  public:
   /// \brief Bytes held per particle slot: 6 doubles + id (8) + species (1) +
@@ -99,7 +102,7 @@ class ParticleStore {
   [[nodiscard]] const std::uint8_t* species() const { return species_.data(); }
 
   /// \brief Counting sort by cell (stable), applied in place in one pass over
-  /// the arrays, then ordering by id within each cell. Pointers from x(d),
+  /// the arrays. Pointers from x(d),
   /// v(d), id() and species() stay valid. O(N + cells), allocation-free once
   /// capacity is reached (the side list of far movers keeps its capacity).
   void sort_by_cell(const CellIndexer& indexer);
@@ -123,6 +126,10 @@ class ParticleStore {
   /// \brief One past the last particle of cell c (valid while sorted()).
   [[nodiscard]] std::uint32_t cell_end(std::size_t c) const { return offsets_[c + 1]; }
   [[nodiscard]] std::uint32_t cell_count(std::size_t c) const { return offsets_[c + 1] - offsets_[c]; }
+  /// \brief The slots of cell c in increasing id order: writes order[0, cell_count(c)).
+  /// The (cell, id) order is unique, so whatever takes a cell's particles in
+  /// this order gives the same result however they are stored (valid while sorted()).
+  void cell_id_order(std::size_t c, std::uint32_t* order) const;
 
   /// \brief Memory held per particle, in bytes: every per-particle array at its
   /// capacity (kBytesPerSlot each), the per-cell offsets (one 32-bit word per
@@ -144,7 +151,6 @@ class ParticleStore {
   void grow(std::size_t n);
   [[nodiscard]] Slot load(std::size_t i) const;
   void store(std::size_t i, const Slot& s);
-  void order_cells_by_id();
 
   std::array<std::vector<double>, 3> x_;
   std::array<std::vector<double>, 3> v_;

@@ -1,9 +1,11 @@
-// Golden-state test of the DSMC engine: a hash of every particle's bits (in
-// storage order) after 50 steps of stream + sort + collide, compared with the
+// Golden-state test of the DSMC engine: a hash of every particle's bits (cell
+// by cell, each cell in id order) after 50 steps of stream + sort + collide, compared with the
 // value recorded from the reference implementation (the in-place cycle-leader
 // sort, commit 6039a0f). Any change to the sort, streaming or collision code
-// that alters a single bit of a single particle, or the (cell, id) storage
-// order, changes the hash. Two boxes: closed specular (the benchmark's case)
+// that alters a single bit of a single particle, or puts one in another
+// cell, changes the hash (the storage order within a cell is not hashed: since
+// the id ordering pass was dropped, the cells are stored in sort order and
+// taken in id order, and the recorded values did not change). Two boxes: closed specular (the benchmark's case)
 // and a mixed one (periodic x, diffuse walls along y, specular z) that sends
 // particles across the whole box through the periodic wrap.
 #include <gtest/gtest.h>
@@ -13,6 +15,7 @@
 #include <cstring>
 #include <memory>
 #include <numbers>
+#include <vector>
 
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/dsmc.hpp"
@@ -36,11 +39,16 @@ void mix(std::uint64_t& h, const T& value) {
 std::uint64_t state_hash(const Dsmc& dsmc) {
   const ParticleStore& s = dsmc.store();
   std::uint64_t h = 0xcbf29ce484222325ull;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    for (int d = 0; d < 3; ++d) mix(h, s.x(d)[i]);
-    for (int d = 0; d < 3; ++d) mix(h, s.v(d)[i]);
-    mix(h, s.id()[i]);
-    mix(h, s.species()[i]);
+  std::vector<std::uint32_t> order(s.size());
+  for (std::size_t c = 0; c < s.num_cells(); ++c) {
+    s.cell_id_order(c, order.data());
+    for (std::uint32_t k = 0; k < s.cell_count(c); ++k) {
+      const std::uint32_t i = order[k];
+      for (int d = 0; d < 3; ++d) mix(h, s.x(d)[i]);
+      for (int d = 0; d < 3; ++d) mix(h, s.v(d)[i]);
+      mix(h, s.id()[i]);
+      mix(h, s.species()[i]);
+    }
   }
   mix(h, dsmc.collision_totals().collisions);
   mix(h, dsmc.collision_totals().candidates);

@@ -1,5 +1,5 @@
 // Unit tests of ParticleStore: the counting sort (every particle in its cell's
-// range, id order within a cell), that reordering keeps each particle's values
+// range, stable within a cell, cell_id_order listing a cell in id order), that reordering keeps each particle's values
 // together, capacity without per-step allocation, the initial Maxwellian and
 // the sampled hydrodynamic fields. The checks are functions returning an
 // AssertionResult, and each is shown to reject a deliberately corrupted store.
@@ -32,19 +32,43 @@ std::map<std::uint64_t, Values> by_id(const ParticleStore& s) {
   return m;
 }
 
-// Every particle lies in its cell's range, ranges tile [0, N), ids increase within a cell.
+// Every particle lies in its cell's range, the ranges tile [0, N), and
+// cell_id_order lists the slots of each cell in increasing id order.
 testing::AssertionResult sorted_by_cell(const ParticleStore& s, const CellIndexer& idx) {
   if (s.cell_begin(0) != 0 || s.cell_end(s.num_cells() - 1) != s.size())
     return testing::AssertionFailure() << "cell ranges do not cover the particles";
+  std::vector<std::uint32_t> order;
   for (std::size_t c = 0; c < s.num_cells(); ++c) {
     if (s.cell_begin(c) > s.cell_end(c)) return testing::AssertionFailure() << "cell " << c << " has a negative range";
-    for (std::uint32_t p = s.cell_begin(c); p < s.cell_end(c); ++p) {
+    for (std::uint32_t p = s.cell_begin(c); p < s.cell_end(c); ++p)
       if (idx.cell_of(s.x(0)[p], s.x(1)[p], s.x(2)[p]) != c)
         return testing::AssertionFailure() << "particle " << p << " (id " << s.id()[p] << ") is not in cell " << c;
-      if (p > s.cell_begin(c) && s.id()[p] <= s.id()[p - 1])
-        return testing::AssertionFailure() << "ids not increasing in cell " << c << " at " << p;
+    // Strictly increasing ids over slots of the range: each slot once (ids are unique).
+    order.assign(s.cell_count(c), 0);
+    s.cell_id_order(c, order.data());
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      if (order[k] < s.cell_begin(c) || order[k] >= s.cell_end(c))
+        return testing::AssertionFailure() << "cell_id_order of cell " << c << " leaves its range";
+      if (k > 0 && s.id()[order[k]] <= s.id()[order[k - 1]])
+        return testing::AssertionFailure() << "cell_id_order of cell " << c << " not increasing at " << k;
     }
   }
+  return testing::AssertionSuccess();
+}
+
+std::map<std::uint64_t, std::size_t> slots(const ParticleStore& s) {
+  std::map<std::uint64_t, std::size_t> m;
+  for (std::size_t i = 0; i < s.size(); ++i) m[s.id()[i]] = i;
+  return m;
+}
+
+// The sort is stable: within a cell the particles keep their previous relative order.
+testing::AssertionResult stable(const std::map<std::uint64_t, std::size_t>& before, const ParticleStore& s) {
+  for (std::size_t c = 0; c < s.num_cells(); ++c)
+    for (std::uint32_t p = s.cell_begin(c) + 1; p < s.cell_end(c); ++p)
+      if (before.at(s.id()[p]) <= before.at(s.id()[p - 1]))
+        return testing::AssertionFailure() << "cell " << c << " changed the order of ids " << s.id()[p - 1]
+                                           << " and " << s.id()[p];
   return testing::AssertionSuccess();
 }
 
@@ -80,13 +104,15 @@ struct Fixture {
   }
 };
 
-TEST(ParticleStore, CountingSortPutsEveryParticleInItsCellOrderedById) {
+TEST(ParticleStore, CountingSortPutsEveryParticleInItsCellStably) {
   Fixture f;
   f.fill(1000);
   const auto before = by_id(f.store);
+  const auto was = slots(f.store);
   f.store.sort_by_cell(f.idx);
   EXPECT_TRUE(f.store.sorted());
   EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  EXPECT_TRUE(stable(was, f.store));
   EXPECT_TRUE(same_particles(before, f.store));
   std::size_t total = 0;
   for (std::size_t c = 0; c < f.store.num_cells(); ++c) total += f.store.cell_count(c);
@@ -136,7 +162,7 @@ TEST(ParticleStore, SortAfterMovingKeepsOrderAndValues) {
   f.fill(2000);
   f.store.sort_by_cell(f.idx);
   // Move everyone (periodically) a little: most stay, some change cells; the
-  // re-sort must merge arrivals into id order.
+  // re-sort must keep the stored order within each cell.
   for (int rep = 0; rep < 5; ++rep) {
     for (std::size_t i = 0; i < f.store.size(); ++i)
       for (int d = 0; d < 3; ++d) {
@@ -147,20 +173,24 @@ TEST(ParticleStore, SortAfterMovingKeepsOrderAndValues) {
         if (x >= lo + len) x = lo;
       }
     const auto before = by_id(f.store);
+    const auto was = slots(f.store);
     f.store.sort_by_cell(f.idx);
     EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+    EXPECT_TRUE(stable(was, f.store));
     EXPECT_TRUE(same_particles(before, f.store));
   }
 }
 
 TEST(ParticleStore, ChecksRejectCorruptedStores) {
   // The checks above must be able to fail: swap one particle's velocity, put a
-  // particle in the wrong range, break the id order.
+  // particle in the wrong range, reverse two particles of a cell.
   Fixture f;
   f.fill(500);
   const auto before = by_id(f.store);
+  const auto was = slots(f.store);
   f.store.sort_by_cell(f.idx);
   ASSERT_TRUE(sorted_by_cell(f.store, f.idx));
+  ASSERT_TRUE(stable(was, f.store));
   std::swap(f.store.v(1)[3], f.store.v(1)[400]);
   EXPECT_FALSE(same_particles(before, f.store));
   std::swap(f.store.v(1)[3], f.store.v(1)[400]);
@@ -170,17 +200,22 @@ TEST(ParticleStore, ChecksRejectCorruptedStores) {
   std::swap(f.store.x(0)[a], f.store.x(0)[b]);
   EXPECT_FALSE(sorted_by_cell(f.store, f.idx));
   std::swap(f.store.x(0)[a], f.store.x(0)[b]);
-  // Two particles of one cell exchange ids: the order check fails.
+  // Two particles of one cell exchange slots: still sorted, but not stably.
   std::size_t c = 0;
   while (f.store.cell_count(c) < 2) ++c;
-  std::swap(f.store.id()[f.store.cell_begin(c)], f.store.id()[f.store.cell_begin(c) + 1]);
-  EXPECT_FALSE(sorted_by_cell(f.store, f.idx));
+  const std::size_t p = f.store.cell_begin(c), q = p + 1;
+  for (int d = 0; d < 3; ++d) std::swap(f.store.x(d)[p], f.store.x(d)[q]);
+  for (int d = 0; d < 3; ++d) std::swap(f.store.v(d)[p], f.store.v(d)[q]);
+  std::swap(f.store.id()[p], f.store.id()[q]);
+  std::swap(f.store.species()[p], f.store.species()[q]);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  EXPECT_FALSE(stable(was, f.store));
 }
 
 // The in-place pass after a sort: most particles move a little (the window),
 // a few jump from the first cells to the last (far ahead: the side list) and
 // from the last to the first (far behind); every particle must keep its
-// values and land in its cell in id order, as after a sort from scratch.
+// values and land in its cell, in its previous order.
 TEST(ParticleStore, ResortAfterSmallAndFarMovesIsExact) {
   Fixture f;
   const std::size_t n = 4000;  // the fixture's ids are unique below 4096
@@ -205,8 +240,10 @@ TEST(ParticleStore, ResortAfterSmallAndFarMovesIsExact) {
         }
     }
     const auto before = by_id(f.store);
+    const auto was = slots(f.store);
     f.store.sort_by_cell(f.idx);
     EXPECT_TRUE(sorted_by_cell(f.store, f.idx)) << "round " << round;
+    EXPECT_TRUE(stable(was, f.store)) << "round " << round;
     EXPECT_TRUE(same_particles(before, f.store)) << "round " << round;
   }
 }
