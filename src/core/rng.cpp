@@ -792,6 +792,27 @@ std::array<std::uint32_t, 4> Rng::block(RngPurpose purpose, std::uint64_t id, st
   return philox(seed_, key_high(purpose, 0, stage), block_index, id, step);
 }
 
+void Rng::blocks(RngPurpose purpose, std::uint32_t step, std::uint32_t stage, const std::uint64_t* id,
+                 const std::uint32_t* block_index, std::size_t n, std::uint64_t* w01, std::uint64_t* w23) const {
+  check_stage(stage, "Rng::blocks");
+  const u32 k1 = key_high(purpose, 0, stage);
+  const detail::SimdIsa isa = detail::simd_isa();
+  // Counters {block index, id low, id high, step}, a group at a time.
+  constexpr std::size_t kGroup = 256;
+  u32 c[4][kGroup];
+  std::fill_n(c[3], kGroup, step);
+  for (std::size_t l0 = 0; l0 < n; l0 += kGroup) {
+    const std::size_t m = std::min(kGroup, n - l0);
+    for (std::size_t l = 0; l < m; ++l) {
+      check_index(block_index[l0 + l], "block index", "Rng::blocks");
+      c[0][l] = block_index[l0 + l];
+      c[1][l] = static_cast<u32>(id[l0 + l]);
+      c[2][l] = static_cast<u32>(id[l0 + l] >> 32);
+    }
+    detail::philox4x32_10_batch(isa, seed_, k1, c[0], c[1], c[2], c[3], w01 + l0, w23 + l0, m);
+  }
+}
+
 double Rng::uniform(RngPurpose purpose, std::uint64_t id, std::uint32_t step, std::uint32_t stage,
                     std::uint32_t index) const {
   check_stage(stage, "Rng::uniform");

@@ -2,6 +2,7 @@
 /// \brief The NTC hard-sphere collision sweep.
 #include "fluctus/particles/ntc_hard_sphere.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -56,48 +57,79 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   double* __restrict vy = store.v(1);
   double* __restrict vz = store.v(2);
   const std::size_t ncell = store.num_cells();
-  for (std::size_t c = 0; c < ncell; ++c) {
-    const std::uint32_t begin = store.cell_begin(c);
-    const std::uint32_t n = store.cell_end(c) - begin;
-    if (n < 2) continue;
-    double vr_max = vr_max_[c];
-    const double select = static_cast<double>(n) * (n - 1) * coeff * vr_max + remainder_[c];
-    const auto ncand = static_cast<std::uint32_t>(select);
-    remainder_[c] = select - ncand;
-    // Random numbers are keyed by the GLOBAL linear cell id of the particle
-    // grid, so a cell collides the same way whichever rank owns it.
-    const std::uint64_t cell_id = ctx.global_cell_id(c);
-    if (ncand > 0) {
+  // Cells a chunk at a time: first every cell's candidate count (and the
+  // remainder carried on), then the Philox blocks of all the chunk's
+  // candidates in one vectorised call (both blocks of every candidate: cheaper
+  // than a scalar call for the accepted ones), then the pairs cell by cell.
+  constexpr std::size_t kChunk = 256;
+  if (ncand_.size() < kChunk) ncand_.resize(kChunk);
+  for (std::size_t c0 = 0; c0 < ncell; c0 += kChunk) {
+    const std::size_t c1 = std::min(ncell, c0 + kChunk);
+    std::size_t blocks = 0;
+    for (std::size_t c = c0; c < c1; ++c) {
+      const std::uint32_t n = store.cell_count(c);
+      std::uint32_t ncand = 0;
+      if (n >= 2) {
+        const double select = static_cast<double>(n) * (n - 1) * coeff * vr_max_[c] + remainder_[c];
+        ncand = static_cast<std::uint32_t>(select);
+        remainder_[c] = select - ncand;
+      }
+      ncand_[c - c0] = ncand;
+      if (ncand == 0) continue;
+      if (block_id_.size() < blocks + 2 * ncand) {
+        const std::size_t want = 2 * (blocks + 2 * ncand);
+        block_id_.resize(want);
+        block_index_.resize(want);
+        w01_.resize(want);
+        w23_.resize(want);
+      }
+      // Random numbers are keyed by the GLOBAL linear cell id of the particle
+      // grid, so a cell collides the same way whichever rank owns it.
+      const std::uint64_t cell_id = ctx.global_cell_id(c);
+      for (std::uint32_t b = 0; b < 2 * ncand; ++b) {
+        block_id_[blocks + b] = cell_id;
+        block_index_[blocks + b] = b;
+      }
+      blocks += 2 * ncand;
+    }
+    ctx.rng.blocks(core::RngPurpose::kCollision, ctx.step, 0, block_id_.data(), block_index_.data(), blocks,
+                   w01_.data(), w23_.data());
+    const std::uint64_t* w01 = w01_.data();
+    const std::uint64_t* w23 = w23_.data();
+    for (std::size_t c = c0; c < c1; ++c) {
+      const std::uint32_t ncand = ncand_[c - c0];
+      if (ncand == 0) continue;
+      const std::uint32_t n = store.cell_count(c);
       if (order_.size() < n) order_.resize(2 * n);
       store.cell_id_order(c, order_.data());
+      double vr_max = vr_max_[c];
+      for (std::uint32_t k = 0; k < ncand; ++k, w01 += 2, w23 += 2) {
+        // Candidate k: block 2k picks i and j (words 0, 1) and the acceptance
+        // uniform (words 2-3); block 2k + 1 the direction (words 0-1, 2-3).
+        const std::uint32_t ii = pick(static_cast<std::uint32_t>(w01[0]), n);
+        std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[0] >> 32), n - 1);
+        jj += static_cast<std::uint32_t>(jj >= ii);
+        const std::uint32_t i = order_[ii], j = order_[jj];
+        const double gx = vx[i] - vx[j], gy = vy[i] - vy[j], gz = vz[i] - vz[j];
+        const double vr = std::sqrt(gx * gx + gy * gy + gz * gz);
+        if (vr > vr_max) vr_max = vr;
+        if (vr < open_uniform(w23[0]) * vr_max) continue;
+        const double cos_theta = 2.0 * open_uniform(w01[1]) - 1.0;
+        const double phi = 2.0 * std::numbers::pi * open_uniform(w23[1]);
+        double v1[3] = {vx[i], vy[i], vz[i]};
+        double v2[3] = {vx[j], vy[j], vz[j]};
+        scatter_isotropic(v1, v2, cos_theta, phi);
+        vx[i] = v1[0];
+        vy[i] = v1[1];
+        vz[i] = v1[2];
+        vx[j] = v2[0];
+        vy[j] = v2[1];
+        vz[j] = v2[2];
+        ++stats.collisions;
+      }
+      vr_max_[c] = vr_max;
+      stats.candidates += ncand;
     }
-    for (std::uint32_t k = 0; k < ncand; ++k) {
-      const auto a = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 0, 2 * k);
-      const std::uint32_t ii = pick(a[0], n);
-      std::uint32_t jj = pick(a[1], n - 1);
-      jj += static_cast<std::uint32_t>(jj >= ii);
-      const std::uint32_t i = order_[ii], j = order_[jj];
-      const double gx = vx[i] - vx[j], gy = vy[i] - vy[j], gz = vz[i] - vz[j];
-      const double vr = std::sqrt(gx * gx + gy * gy + gz * gz);
-      if (vr > vr_max) vr_max = vr;
-      const double u = open_uniform(std::uint64_t{a[2]} | (std::uint64_t{a[3]} << 32));
-      if (vr < u * vr_max) continue;
-      const auto b = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 0, 2 * k + 1);
-      const double cos_theta = 2.0 * open_uniform(std::uint64_t{b[0]} | (std::uint64_t{b[1]} << 32)) - 1.0;
-      const double phi = 2.0 * std::numbers::pi * open_uniform(std::uint64_t{b[2]} | (std::uint64_t{b[3]} << 32));
-      double v1[3] = {vx[i], vy[i], vz[i]};
-      double v2[3] = {vx[j], vy[j], vz[j]};
-      scatter_isotropic(v1, v2, cos_theta, phi);
-      vx[i] = v1[0];
-      vy[i] = v1[1];
-      vz[i] = v1[2];
-      vx[j] = v2[0];
-      vy[j] = v2[1];
-      vz[j] = v2[2];
-      ++stats.collisions;
-    }
-    vr_max_[c] = vr_max;
-    stats.candidates += ncand;
   }
   return stats;
 }

@@ -108,6 +108,9 @@ void ParticleStore::store(std::size_t i, const Slot& s) {
 
 namespace {
 
+// The reach of the sort's window is measured on every kAheadStride-th particle.
+constexpr std::size_t kAheadStride = 8;
+
 // Raw views of the eight arrays, for the sort's inner loops.
 struct Columns {
   double* x[3];
@@ -146,12 +149,14 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   // 2. Exclusive prefix sum: cell c starts at off[c].
   for (std::size_t c = 0; c < num_cells_; ++c) off[c + 1] += off[c];
   // 3. Stable destinations, in place over the cells; off[c] then ends cell c,
-  // and shifting by one restores the starts. On the way, a log2 histogram of
-  // how far ahead particles move, for the window's reach.
+  // and shifting by one restores the starts. Then a log2 histogram of how far
+  // ahead particles move, for the window's reach, from every kAheadStride-th
+  // particle (counting all of them was a third of this step: a store-to-load
+  // chain on the bins; a reach a little short only sends more to the heap).
+  for (std::size_t i = 0; i < n; ++i) key[i] = off[key[i]]++;
   std::array<std::uint64_t, 34> ahead{};
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t u = off[key[i]]++;
-    key[i] = u;
+  for (std::size_t i = 0; i < n; i += kAheadStride) {
+    const std::uint32_t u = key[i];
     ++ahead[u > i ? std::bit_width(u - i) : 0];
   }
   for (std::size_t c = num_cells_ - (num_cells_ > 0 ? 1 : 0); c > 0; --c) off[c] = off[c - 1];
@@ -290,30 +295,41 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
 namespace {
 
 // order[rank of id[k] among id[0, n)] = b + k for n <= kRankBlock unique ids.
-// The ranks of all k at once: two 8-lane vectors of ids (padded with the
-// largest id), and for each j a compare of id[j] against all of them; GCC
+// The ranks of all k at once: up to four 8-lane vectors of ids (padded with
+// the largest id), and for each j a compare of id[j] against all of them; GCC
 // vector extensions, cloned per ISA (64-bit unsigned compares need AVX2 or AVX-512).
-constexpr std::uint32_t kRankBlock = 16;
+constexpr std::uint32_t kRankBlock = 32;
 using U64x8 = std::uint64_t __attribute__((vector_size(64)));
 using I64x8 = std::int64_t __attribute__((vector_size(64)));
+template <std::uint32_t V>
+[[gnu::always_inline]] inline void rank_vectors(const std::uint64_t* id, std::uint32_t n, std::uint32_t b,
+                                                std::uint32_t* order) {
+  alignas(64) std::uint64_t pad[8 * V];
+  for (std::uint32_t j = 0; j < 8 * V; ++j) pad[j] = j < n ? id[j] : std::numeric_limits<std::uint64_t>::max();
+  U64x8 lane[V];
+  I64x8 rank[V];
+  for (std::uint32_t q = 0; q < V; ++q) {
+    std::memcpy(&lane[q], pad + 8 * q, sizeof lane[q]);
+    rank[q] = I64x8{};
+  }
+  for (std::uint32_t j = 0; j < n; ++j) {
+    const U64x8 bj = U64x8{} + pad[j];
+    for (std::uint32_t q = 0; q < V; ++q) rank[q] -= static_cast<I64x8>(bj < lane[q]);  // -1 where id[j] is below
+  }
+  alignas(64) std::int64_t r[8 * V];
+  for (std::uint32_t q = 0; q < V; ++q) std::memcpy(r + 8 * q, &rank[q], sizeof rank[q]);
+  for (std::uint32_t k = 0; k < n; ++k) order[r[k]] = b + k;
+}
 __attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small(const std::uint64_t* id,
                                                                               std::uint32_t n, std::uint32_t b,
                                                                               std::uint32_t* order) {
-  alignas(64) std::uint64_t pad[kRankBlock];
-  for (std::uint32_t j = 0; j < kRankBlock; ++j) pad[j] = j < n ? id[j] : std::numeric_limits<std::uint64_t>::max();
-  U64x8 lo, hi;
-  std::memcpy(&lo, pad, sizeof lo);
-  std::memcpy(&hi, pad + 8, sizeof hi);
-  I64x8 rlo{}, rhi{};
-  for (std::uint32_t j = 0; j < n; ++j) {
-    const U64x8 bj = U64x8{} + pad[j];
-    rlo -= static_cast<I64x8>(bj < lo);  // -1 where id[j] is below lane k's id
-    rhi -= static_cast<I64x8>(bj < hi);
+  if (n <= 8) {
+    rank_vectors<1>(id, n, b, order);
+  } else if (n <= 16) {
+    rank_vectors<2>(id, n, b, order);
+  } else {
+    rank_vectors<4>(id, n, b, order);
   }
-  alignas(64) std::int64_t rank[kRankBlock];
-  std::memcpy(rank, &rlo, sizeof rlo);
-  std::memcpy(rank + 8, &rhi, sizeof rhi);
-  for (std::uint32_t k = 0; k < n; ++k) order[rank[k]] = b + k;
 }
 
 }  // namespace
@@ -322,6 +338,7 @@ void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   // Not stored in id order: the sort would then move most particles a second
   // time (an insertion sort per cell cost as much as the permutation), while
   // the ranks are a few vector compares on the cell's ids, only where needed.
+  // Cells of more than 32 (rare at the usual 10-20 per cell) sort their slots.
   const std::uint32_t b = offsets_[c], n = offsets_[c + 1] - b;
   if (n <= kRankBlock) {
     rank_small(id_.data() + b, n, b, order);

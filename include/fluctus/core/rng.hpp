@@ -43,6 +43,11 @@ class Rng {
   [[nodiscard]] std::array<std::uint32_t, 4> block(RngPurpose purpose, std::uint64_t id,
                                                    std::uint32_t step, std::uint32_t stage,
                                                    std::uint32_t block_index) const;
+  /// \brief Many raw blocks at once: block l is block(purpose, id[l], step,
+  /// stage, block_index[l]) as two 64-bit words, w01[l] = word 0 | word 1 << 32
+  /// and w23[l] = word 2 | word 3 << 32. Vectorised; bitwise equal to block().
+  void blocks(RngPurpose purpose, std::uint32_t step, std::uint32_t stage, const std::uint64_t* id,
+              const std::uint32_t* block_index, std::size_t n, std::uint64_t* w01, std::uint64_t* w23) const;
   /// \brief Uniform in (0, 1).
   [[nodiscard]] double uniform(RngPurpose purpose, std::uint64_t id, std::uint32_t step,
                                std::uint32_t stage, std::uint32_t index) const;

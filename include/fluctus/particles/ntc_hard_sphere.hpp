@@ -47,7 +47,10 @@ class NtcHardSphere final : public CollisionModel {
   DsmcParams params_;
   std::vector<double> vr_max_;
   std::vector<double> remainder_;
-  std::vector<std::uint32_t> order_;  // a cell's slots in id order (keeps its capacity)
+  // Scratch of the sweep, kept between steps: a cell's slots in id order, the
+  // candidate counts of a chunk of cells, and its candidates' Philox counters and words.
+  std::vector<std::uint32_t> order_, ncand_, block_index_;
+  std::vector<std::uint64_t> block_id_, w01_, w23_;
 };
 
 }  // namespace fluctus::particles

@@ -113,6 +113,34 @@ TEST(Rng, BlockIsPhiloxWithTheDocumentedKeyAndCounter) {
   EXPECT_EQ(b, ref);
 }
 
+// Many blocks at once (the NTC sweep's batch), on every instruction set and
+// across the 256-counter groups, equal to block() and nothing written beyond n.
+TEST(Rng, BlocksAreBitwiseEqualToBlockOnEveryInstructionSet) {
+  const IsaScope restore;
+  const Rng rng(4242);
+  for (SimdIsa isa : available_isas()) {
+    detail::set_simd_isa(isa);
+    SCOPED_TRACE(detail::simd_isa_name(isa));
+    for (const std::size_t n : {std::size_t{1}, std::size_t{15}, std::size_t{17}, std::size_t{256}, std::size_t{601}}) {
+      std::vector<std::uint64_t> id(n);
+      std::vector<std::uint32_t> index(n);
+      for (std::size_t l = 0; l < n; ++l) {
+        id[l] = (l * 0x9E3779B97F4A7C15ull) ^ (l % 3 == 0 ? ~std::uint64_t{0} : 0);
+        index[l] = static_cast<std::uint32_t>((l * 7) % 1000);
+      }
+      std::vector<std::uint64_t> w01(n + 1, 0xABu), w23(n + 1, 0xCDu);
+      rng.blocks(RngPurpose::kCollision, 99, 3, id.data(), index.data(), n, w01.data(), w23.data());
+      for (std::size_t l = 0; l < n; ++l) {
+        const auto b = rng.block(RngPurpose::kCollision, id[l], 99, 3, index[l]);
+        ASSERT_EQ(w01[l], b[0] | (std::uint64_t{b[1]} << 32)) << "n " << n << " l " << l;
+        ASSERT_EQ(w23[l], b[2] | (std::uint64_t{b[3]} << 32)) << "n " << n << " l " << l;
+      }
+      EXPECT_EQ(w01[n], 0xABu);
+      EXPECT_EQ(w23[n], 0xCDu);
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Uniforms
 
