@@ -83,10 +83,10 @@ CollisionStats IsotropicDsmc::collide(ParticleStore& store, const CollisionConte
                  if (open_uniform(a[0], a[1]) >= -std::expm1(-p.coeff * vr)) return false;
                  const auto b = ctx.rng.block(core::RngPurpose::kCollision, key, ctx.step, kPairStage, 1);
                  const double cos_theta = 2.0 * open_uniform(b[0], b[1]) - 1.0;
-                 const double phi = 2.0 * std::numbers::pi * open_uniform(b[2], b[3]);
+                 const double u_phi = open_uniform(b[2], b[3]);
                  double v1[3] = {p.vx[i], p.vy[i], p.vz[i]};
                  double v2[3] = {p.vx[j], p.vy[j], p.vz[j]};
-                 scatter_isotropic(v1, v2, cos_theta, phi);
+                 scatter_isotropic(v1, v2, cos_theta, u_phi);
                  dv[0] = v1[0] - p.vx[i];
                  dv[1] = v1[1] - p.vy[i];
                  dv[2] = v1[2] - p.vz[i];

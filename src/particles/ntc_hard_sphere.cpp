@@ -110,15 +110,21 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
         std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[0] >> 32), n - 1);
         jj += static_cast<std::uint32_t>(jj >= ii);
         const std::uint32_t i = order_[ii], j = order_[jj];
+        // Accept with probability v_r / v_r,max, compared in squares: no square
+        // root ahead of the (unpredictable) branch. The same outcome as
+        // v_r < u v_r,max except within an ulp of the boundary; v_r,max is
+        // raised exactly as with v_r (the sqrt only where it can be raised).
         const double gx = vx[i] - vx[j], gy = vy[i] - vy[j], gz = vz[i] - vz[j];
-        const double vr = std::sqrt(gx * gx + gy * gy + gz * gz);
-        if (vr > vr_max) vr_max = vr;
-        if (vr < open_uniform(w23[0]) * vr_max) continue;
+        const double vr2 = gx * gx + gy * gy + gz * gz;
+        if (vr2 > vr_max * vr_max) [[unlikely]]
+          vr_max = std::fmax(vr_max, std::sqrt(vr2));
+        const double limit = open_uniform(w23[0]) * vr_max;
+        if (vr2 < limit * limit) continue;
         const double cos_theta = 2.0 * open_uniform(w01[1]) - 1.0;
-        const double phi = 2.0 * std::numbers::pi * open_uniform(w23[1]);
+        const double u_phi = open_uniform(w23[1]);
         double v1[3] = {vx[i], vy[i], vz[i]};
         double v2[3] = {vx[j], vy[j], vz[j]};
-        scatter_isotropic(v1, v2, cos_theta, phi);
+        scatter_isotropic(v1, v2, cos_theta, u_phi);
         vx[i] = v1[0];
         vy[i] = v1[1];
         vz[i] = v1[2];

@@ -82,9 +82,9 @@ class ZBiasedIdsmc final : public CollisionModel {
       if (ctx.rng.uniform(core::RngPurpose::kTest, key, ctx.step, 0, 0) >= -std::expm1(-gamma_ * vr * ctx.dt)) return;
       double c = 2.0 * ctx.rng.uniform(core::RngPurpose::kTest, key, ctx.step, 0, 1) - 1.0;
       if (ctx.rng.uniform(core::RngPurpose::kTest, key, ctx.step, 0, 3) < 0.1) c = c > 0 ? 1.0 : -1.0;
-      const double phi = 2.0 * std::numbers::pi * ctx.rng.uniform(core::RngPurpose::kTest, key, ctx.step, 0, 2);
+      const double u_phi = ctx.rng.uniform(core::RngPurpose::kTest, key, ctx.step, 0, 2);
       double v1[3] = {vx[i], vy[i], vz[i]}, v2[3] = {vx[j], vy[j], vz[j]};
-      scatter_isotropic(v1, v2, c, phi);
+      scatter_isotropic(v1, v2, c, u_phi);
       const double r[3] = {rx, ry, rz};
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) last_.w[static_cast<std::size_t>(3 * a + b)] += (v1[a] - s.v(a)[i]) * r[b];

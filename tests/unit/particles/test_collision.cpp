@@ -2,11 +2,14 @@
 // momentum and energy to 1e-14 and gives isotropic directions (mean of cos θ
 // and cos² θ, χ² of the cos θ histogram; a biased sampler fails the same
 // checks); the NTC candidate count with its carried remainder; v_r,max
-// updates; independence of the storage order; the registry.
+// updates; independence of the storage order; the registry; the
+// octant-reduced unit circle of the azimuth.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <vector>
@@ -42,6 +45,34 @@ testing::AssertionResult isotropic(const std::vector<double>& c) {
   return testing::AssertionSuccess() << "mean " << mean << ", mean2 " << mean2 << ", chi2 " << chi2;
 }
 
+// The octant-reduced (cos 2πu, sin 2πu): within 2 ulps of 1 of libm's values
+// at the unreduced angle, on random u and on the octant boundaries k/8 (and
+// the doubles either side), where the reduction changes branch.
+TEST(Collision, UnitCircleMatchesCosAndSinOfTwoPiU) {
+  const core::Rng rng(3);
+  std::vector<double> us;
+  for (int k = 0; k < 20000; ++k) us.push_back(rng.uniform(core::RngPurpose::kTest, k, 0, 0, 0));
+  for (int k = 0; k <= 8; ++k) {
+    const double b = k / 8.0;
+    if (k < 8) us.push_back(b);
+    if (k > 0) us.push_back(std::nextafter(b, 0.0));
+    if (k < 8) us.push_back(std::nextafter(b, 1.0));
+  }
+  us.push_back(1e-300);
+  double worst = 0;
+  for (const double u : us) {
+    const auto [c, s] = unit_circle(u);
+    // 2π u itself is rounded (relative 2^-53, i.e. up to ~7e-16 absolute near 2π).
+    const double phi = 2.0 * std::numbers::pi * u;
+    const double tol = 4.0 * std::numeric_limits<double>::epsilon();
+    worst = std::max({worst, std::fabs(c - std::cos(phi)), std::fabs(s - std::sin(phi))});
+    ASSERT_NEAR(c, std::cos(phi), tol) << "u " << u;
+    ASSERT_NEAR(s, std::sin(phi), tol) << "u " << u;
+    ASSERT_NEAR(c * c + s * s, 1.0, tol) << "u " << u;
+  }
+  std::printf("unit_circle: worst |difference| from cos/sin(2 pi u) %.3g\n", worst);
+}
+
 TEST(ScatterIsotropic, ConservesMomentumAndEnergyTo1e14) {
   const core::Rng rng(5);
   for (std::uint32_t k = 0; k < 10000; ++k) {
@@ -53,7 +84,7 @@ TEST(ScatterIsotropic, ConservesMomentumAndEnergyTo1e14) {
     const double p0[3] = {v1[0] + v2[0], v1[1] + v2[1], v1[2] + v2[2]};
     const double e0 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2] + v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2];
     scatter_isotropic(v1, v2, 2 * rng.uniform(core::RngPurpose::kTest, k, 1, 0, 0) - 1,
-                      2 * std::numbers::pi * rng.uniform(core::RngPurpose::kTest, k, 1, 0, 1));
+                      rng.uniform(core::RngPurpose::kTest, k, 1, 0, 1));
     const double e1 = v1[0] * v1[0] + v1[1] * v1[1] + v1[2] * v1[2] + v2[0] * v2[0] + v2[1] * v2[1] + v2[2] * v2[2];
     for (int d = 0; d < 3; ++d) ASSERT_NEAR(v1[d] + v2[d], p0[d], 1e-14 * std::sqrt(e0));
     ASSERT_NEAR(e1, e0, 1e-14 * e0);

@@ -1,13 +1,16 @@
 // Golden-state test of the DSMC engine: a hash of every particle's bits (cell
-// by cell, each cell in id order) after 50 steps of stream + sort + collide, compared with the
-// value recorded from the reference implementation (the in-place cycle-leader
-// sort, commit 6039a0f). Any change to the sort, streaming or collision code
-// that alters a single bit of a single particle, or puts one in another
-// cell, changes the hash (the storage order within a cell is not hashed: since
-// the id ordering pass was dropped, the cells are stored in sort order and
-// taken in id order, and the recorded values did not change). Two boxes: closed specular (the benchmark's case)
-// and a mixed one (periodic x, diffuse walls along y, specular z) that sends
-// particles across the whole box through the periodic wrap.
+// by cell, each cell in id order) after 50 steps of stream + sort + collide,
+// compared with recorded values. Any change to the sort, streaming or
+// collision code that alters a single bit of a single particle, or puts one in
+// another cell, changes the hash (the storage order within a cell is not
+// hashed). The values were recorded with the in-place cycle-leader sort
+// (commit 6039a0f) and stayed the same through the in-place window sort, the
+// dropped id ordering pass and the batched Philox draws; they were
+// re-recorded once, when the azimuth's cos and sin became the octant-reduced
+// unit_circle (the same angle to within an ulp, other last bits). Two boxes:
+// closed specular (the benchmark's case) and a mixed one (periodic x, diffuse
+// walls along y, specular z) that sends particles across the whole box
+// through the periodic wrap.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -73,7 +76,7 @@ std::uint64_t run(const DomainBoundaries& bc) {
 
 TEST(DsmcStateHash, ClosedSpecularBoxMatchesReference) {
   const std::uint64_t h = run(DomainBoundaries::all(FaceBoundary::specular()));
-  EXPECT_EQ(h, 0x0c6722cebc8df1caull) << std::hex << "hash 0x" << h;
+  EXPECT_EQ(h, 0xa8b30b493e1c2bf2ull) << std::hex << "hash 0x" << h;
 }
 
 TEST(DsmcStateHash, MixedBoundariesMatchReference) {
@@ -81,7 +84,7 @@ TEST(DsmcStateHash, MixedBoundariesMatchReference) {
   bc.face[0] = {FaceBoundary::periodic(), FaceBoundary::periodic()};
   bc.face[1] = {FaceBoundary::diffuse(1.0), FaceBoundary::diffuse(2.0, {0.0, 0.0, 0.5})};
   const std::uint64_t h = run(bc);
-  EXPECT_EQ(h, 0xfa73a0ef9cd83cdfull) << std::hex << "hash 0x" << h;
+  EXPECT_EQ(h, 0x115aeeec7dee01fdull) << std::hex << "hash 0x" << h;
 }
 
 }  // namespace
