@@ -130,37 +130,60 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   std::uint32_t* __restrict key = key_.data();  // the cell of particle i, then its destination
   std::uint32_t* __restrict off = offsets_.data();
 
+  // The particles of the lower and upper half of the slots are counted and
+  // placed with two sets of counters, interleaved (off, and `upper` over the
+  // window's storage, which the permutation only needs later): consecutive
+  // particles mostly share a cell, and one set would chain every increment
+  // through a store and a reload.
+  if (scratch_.size() < num_cells_ + 1) scratch_.resize(num_cells_ + 1);
+  std::uint32_t* __restrict upper = scratch_.data();
+  const std::size_t half = n / 2, lo_end = n - half;  // lower half [0, lo_end), upper [lo_end, n)
   // 1. Cell of every particle (unless the streaming loop recorded them) and
-  // the histogram (off[c + 1] counts cell c).
-  std::fill(offsets_.begin(), offsets_.end(), 0u);
-  if (cells_recorded_) {
-    for (std::size_t i = 0; i < n; ++i) ++off[key[i] + 1];
-  } else {
+  // the histograms (off[c + 1] and upper[c + 1] count cell c).
+  if (!cells_recorded_) {
     const double* px = x_[0].data();
     const double* py = x_[1].data();
     const double* pz = x_[2].data();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t c = indexer.cell_of(px[i], py[i], pz[i]);
-      key[i] = c;
-      ++off[c + 1];
-    }
+    for (std::size_t i = 0; i < n; ++i) key[i] = indexer.cell_of(px[i], py[i], pz[i]);
   }
   cells_recorded_ = false;  // key_ becomes the destinations
-  // 2. Exclusive prefix sum: cell c starts at off[c].
-  for (std::size_t c = 0; c < num_cells_; ++c) off[c + 1] += off[c];
-  // 3. Stable destinations, in place over the cells; off[c] then ends cell c,
-  // and shifting by one restores the starts. Then a log2 histogram of how far
-  // ahead particles move, for the window's reach, from every kAheadStride-th
-  // particle (counting all of them was a third of this step: a store-to-load
-  // chain on the bins; a reach a little short only sends more to the heap).
-  for (std::size_t i = 0; i < n; ++i) key[i] = off[key[i]]++;
+  std::fill(offsets_.begin(), offsets_.end(), 0u);
+  std::fill_n(upper, num_cells_ + 1, 0u);
+  for (std::size_t p = 0; p < half; ++p) {
+    ++off[key[p] + 1];
+    ++upper[key[lo_end + p] + 1];
+  }
+  if (lo_end > half) ++off[key[half] + 1];
+  // 2. Prefix sums: cell c's particles from the lower half go from its
+  // start, off[c], those from the upper half from upper[c] = off[c] + (its
+  // lower count). So the sort is stable: the upper half's particles of a cell
+  // come after the lower half's.
+  std::uint32_t run = 0;
+  for (std::size_t c = 0; c < num_cells_; ++c) {
+    const std::uint32_t lower = off[c + 1], rest = upper[c + 1];
+    off[c] = run;
+    upper[c] = run + lower;
+    run += lower + rest;
+  }
+  off[num_cells_] = run;
+  // 3. Stable destinations, in place over the cells; upper[c] then ends cell
+  // c, which restores the starts.
+  // Then a log2 histogram of how far ahead particles move, for the window's
+  // reach, from every kAheadStride-th particle (counting all of them was a
+  // third of this step: a store-to-load chain on the bins; a reach a little
+  // short only sends more to the heap).
+  for (std::size_t p = 0; p < half; ++p) {
+    key[p] = off[key[p]]++;
+    key[lo_end + p] = upper[key[lo_end + p]]++;
+  }
+  if (lo_end > half) key[half] = off[key[half]]++;
+  for (std::size_t c = num_cells_; c > 0; --c) off[c] = upper[c - 1];
+  if (num_cells_ > 0) off[0] = 0;
   std::array<std::uint64_t, 34> ahead{};
   for (std::size_t i = 0; i < n; i += kAheadStride) {
     const std::uint32_t u = key[i];
     ++ahead[u > i ? std::bit_width(u - i) : 0];
   }
-  for (std::size_t c = num_cells_ - (num_cells_ > 0 ? 1 : 0); c > 0; --c) off[c] = off[c - 1];
-  if (num_cells_ > 0) off[0] = 0;
 
   // 4. Apply the permutation in place in one sequential pass (the arrays
   // have no spare copy: 61 B per particle in all). At step t the particle
@@ -220,14 +243,11 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     return;
   }
   constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-  if (window_to_.size() < reach) {
-    window_to_.resize(reach);
-    window_at_.resize(reach);
-  }
-  std::fill(window_to_.begin(), window_to_.begin() + static_cast<std::ptrdiff_t>(reach), kNone);
+  if (scratch_.size() < 2 * reach) scratch_.resize(2 * reach);
+  std::uint32_t* __restrict wto = scratch_.data();
+  std::uint32_t* __restrict wat = scratch_.data() + reach;
+  std::fill_n(wto, reach, kNone);
   const std::size_t mask = reach - 1;
-  std::uint32_t* __restrict wto = window_to_.data();
-  std::uint32_t* __restrict wat = window_at_.data();
   pool_.clear();
   free_.clear();
   far_.clear();
@@ -354,7 +374,7 @@ double ParticleStore::bytes_per_particle() const {
   const double per_slot = static_cast<double>(kBytesPerSlot) * static_cast<double>(capacity());
   const double per_cell = static_cast<double>(sizeof(std::uint32_t) * offsets_.size());
   const double fixed = static_cast<double>(
-      (window_to_.capacity() + window_at_.capacity() + free_.capacity()) * sizeof(std::uint32_t) +
+      (scratch_.capacity() + free_.capacity()) * sizeof(std::uint32_t) +
       pool_.capacity() * sizeof(Slot) +
       far_.capacity() * sizeof(FarMover));
   return (per_slot + per_cell + fixed) / static_cast<double>(size_);

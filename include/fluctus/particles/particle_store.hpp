@@ -158,9 +158,10 @@ class ParticleStore {
   std::vector<std::uint8_t> species_;
   std::vector<std::uint32_t> key_;      // sort: the cell of every particle, then its destination slot
   std::vector<std::uint32_t> offsets_;  // num_cells + 1
-  // The sort's window: a particle waiting for slot u (at most reach_ ahead)
-  // is pool_[window_at_[u mod reach_]], found by window_to_[u mod reach_] == u.
-  std::vector<std::uint32_t> window_to_, window_at_;
+  // The sort's scratch: the odd-slot counters of each cell (num_cells + 1),
+  // then the window: a particle waiting for slot u (at most reach ahead) is
+  // pool_[scratch_[reach + u mod reach]], found by scratch_[u mod reach] == u.
+  std::vector<std::uint32_t> scratch_;
   std::vector<Slot> pool_;
   std::vector<std::uint32_t> free_;     // unused pool_ entries
   std::vector<FarMover> far_;           // farther ones: a min-heap on `to`
