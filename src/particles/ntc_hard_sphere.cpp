@@ -61,7 +61,7 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   // remainder carried on), then the Philox blocks of all the chunk's
   // candidates in one vectorised call (both blocks of every candidate: cheaper
   // than a scalar call for the accepted ones), then the pairs cell by cell.
-  constexpr std::size_t kChunk = 256;
+  constexpr std::size_t kChunk = 256, kAhead = 4;
   if (ncand_.size() < kChunk) ncand_.resize(kChunk);
   for (std::size_t c0 = 0; c0 < ncell; c0 += kChunk) {
     const std::size_t c1 = std::min(ncell, c0 + kChunk);
@@ -97,6 +97,16 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
     const std::uint64_t* w01 = w01_.data();
     const std::uint64_t* w23 = w23_.data();
     for (std::size_t c = c0; c < c1; ++c) {
+      if (c + kAhead < ncell) {
+        // The velocities and ids of the cell kAhead on: the two random
+        // particles a candidate touches per cell defeat the hardware
+        // prefetcher (-0.8 ns per particle-step at 10^6).
+        const std::uint32_t b = store.cell_begin(c + kAhead);
+        __builtin_prefetch(vx + b, 1);
+        __builtin_prefetch(vy + b, 1);
+        __builtin_prefetch(vz + b, 1);
+        __builtin_prefetch(store.id() + b);
+      }
       const std::uint32_t ncand = ncand_[c - c0];
       if (ncand == 0) continue;
       const std::uint32_t n = store.cell_count(c);
