@@ -188,7 +188,8 @@ inline std::array<double, 2> unit_circle(double u) {
 inline void scatter_isotropic(double* v1, double* v2, double cos_theta, double u_phi) {
   const double g[3] = {v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]};
   const double g_mag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-  const double sin_theta = std::sqrt(std::fmax(0.0, 1.0 - cos_theta * cos_theta));
+  const double s2 = 1.0 - cos_theta * cos_theta;  // >= 0 for |cos θ| <= 1; the guard is for round-off
+  const double sin_theta = std::sqrt(s2 > 0.0 ? s2 : 0.0);
   const auto [cos_phi, sin_phi] = unit_circle(u_phi);
   const double h[3] = {g_mag * sin_theta * cos_phi, g_mag * sin_theta * sin_phi, g_mag * cos_theta};
   for (int d = 0; d < 3; ++d) {
