@@ -248,11 +248,19 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   std::uint32_t* __restrict wat = scratch_.data() + reach;
   std::fill_n(wto, reach, kNone);
   const std::size_t mask = reach - 1;
-  pool_.clear();
-  free_.clear();
+  // The pool by raw pointers (entries [0, used) handed out, the free ones
+  // stacked in fre[0, free_top)), grown only on the rare step that needs more.
+  if (pool_.size() < 64) {
+    pool_.resize(64);
+    free_.resize(64);
+  }
+  Slot* __restrict pool = pool_.data();
+  std::uint32_t* __restrict fre = free_.data();
+  std::size_t pool_size = pool_.size(), used = 0;
   far_.clear();
   const auto later = [](const FarMover& a, const FarMover& b) { return a.to > b.to; };
-  std::size_t free_top = 0;  // free_[0, free_top) are unused pool entries
+  std::size_t next_far = kNone;  // the slot the heap's first particle is bound for
+  std::size_t free_top = 0;  // fre[0, free_top) are unused pool entries
   for (std::size_t t = 0; t < n; ++t) {
     // The particle of slot t, in registers.
     const double ex = col.x[0][t], ey = col.x[1][t], ez = col.x[2][t];
@@ -263,31 +271,38 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     const std::size_t w = t & mask;
     if (wto[w] == t) {
       const std::uint32_t p = wat[w];
-      put(t, pool_[p]);
-      free_[free_top++] = p;
-    } else if (!far_.empty() && far_.front().to == t) [[unlikely]] {
+      put(t, pool[p]);
+      fre[free_top++] = p;
+    } else if (next_far == t) [[unlikely]] {
       put(t, far_.front().slot);
       std::pop_heap(far_.begin(), far_.end(), later);
       far_.pop_back();
+      next_far = far_.empty() ? kNone : far_.front().to;
     }
     std::size_t to = u;
     if (u > t) {
       if (u - t > mask) [[unlikely]] {
         far_.push_back({u, Slot{{ex, ey, ez}, {eu, ev, ew}, eid, esp}});
         std::push_heap(far_.begin(), far_.end(), later);
+        next_far = far_.front().to;
         continue;
       }
       std::uint32_t p;
       if (free_top > 0) {
-        p = free_[--free_top];
+        p = fre[--free_top];
       } else {
-        p = static_cast<std::uint32_t>(pool_.size());
-        pool_.emplace_back();
-        free_.push_back(0);  // keeps free_ as long as the pool
+        if (used == pool_size) [[unlikely]] {
+          pool_size *= 2;
+          pool_.resize(pool_size);
+          free_.resize(pool_size);
+          pool = pool_.data();
+          fre = free_.data();
+        }
+        p = static_cast<std::uint32_t>(used++);
       }
       wto[u & mask] = u;
       wat[u & mask] = p;
-      Slot& q = pool_[p];
+      Slot& q = pool[p];
       q.x[0] = ex;
       q.x[1] = ey;
       q.x[2] = ez;
