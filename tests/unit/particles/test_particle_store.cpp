@@ -266,9 +266,10 @@ TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
   EXPECT_EQ(static_cast<const void*>(f.store.species()), before[7]);
   EXPECT_EQ(ParticleStore::kBytesPerSlot, 61u);
   // 61 B per slot + 4 B offsets (61 of them) for 60 cells, capacity == size,
-  // and the window of an unchanged order (the smallest reach, 64 slots: two
-  // 32-bit words each).
-  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 61 + 2 * 4.0 * 64) / 3000.0, 1e-12);
+  // the window of an unchanged order (the smallest reach, 64 slots: two
+  // 32-bit words each) and the pool's first 64 entries (64 B each, and a
+  // 32-bit free-list word each).
+  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 61 + 2 * 4.0 * 64 + 64 * (64.0 + 4.0)) / 3000.0, 1e-12);
   f.store.remove(0);
   EXPECT_EQ(f.store.size(), 2999u);
   EXPECT_FALSE(f.store.sorted());
