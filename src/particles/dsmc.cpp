@@ -112,7 +112,8 @@ CollisionStats Dsmc::step(double dt) {
 double Dsmc::bytes_per_particle() const {
   if (store_.size() == 0) return 0.0;
   const double model_bytes =
-      model_ ? static_cast<double>(model_->bytes_per_cell()) * static_cast<double>(cells_.num_cells())
+      model_ ? static_cast<double>(model_->bytes_per_cell()) * static_cast<double>(cells_.num_cells()) +
+                   static_cast<double>(model_->scratch_bytes())
              : 0.0;
   return store_.bytes_per_particle() + model_bytes / static_cast<double>(store_.size());
 }

@@ -44,6 +44,11 @@ void NtcHardSphere::set_state(std::vector<double> vr_max, std::vector<double> re
   remainder_ = std::move(remainder);
 }
 
+std::size_t NtcHardSphere::scratch_bytes() const {
+  return sizeof(std::uint32_t) * (order_.capacity() + ncand_.capacity() + block_index_.capacity()) +
+         sizeof(std::uint64_t) * (block_id_.capacity() + w01_.capacity() + w23_.capacity());
+}
+
 CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionContext& ctx) {
   if (!store.sorted()) throw Error("NtcHardSphere::collide: the store is not sorted by cell");
   if (store.num_cells() != vr_max_.size())
@@ -57,11 +62,11 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   double* __restrict vy = store.v(1);
   double* __restrict vz = store.v(2);
   const std::size_t ncell = store.num_cells();
-  // Cells a chunk at a time: first every cell's candidate count (and the
+  // Cells a chunk at a time (64 of them: the scratch stays a few kB): first every cell's candidate count (and the
   // remainder carried on), then the Philox blocks of all the chunk's
   // candidates in one vectorised call (both blocks of every candidate: cheaper
   // than a scalar call for the accepted ones), then the pairs cell by cell.
-  constexpr std::size_t kChunk = 256, kAhead = 4;
+  constexpr std::size_t kChunk = 64, kAhead = 4;
   if (ncand_.size() < kChunk) ncand_.resize(kChunk);
   for (std::size_t c0 = 0; c0 < ncell; c0 += kChunk) {
     const std::size_t c1 = std::min(ncell, c0 + kChunk);
@@ -77,7 +82,9 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
       ncand_[c - c0] = ncand;
       if (ncand == 0) continue;
       if (block_id_.size() < blocks + 2 * ncand) {
-        const std::size_t want = 2 * (blocks + 2 * ncand);
+        const std::size_t want = blocks + 2 * ncand + blocks / 2;
+        for (auto* v : {&block_id_, &w01_, &w23_}) v->reserve(want);  // exactly, not doubled
+        block_index_.reserve(want);
         block_id_.resize(want);
         block_index_.resize(want);
         w01_.resize(want);

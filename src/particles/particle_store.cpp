@@ -292,7 +292,9 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
         p = fre[--free_top];
       } else {
         if (used == pool_size) [[unlikely]] {
-          pool_size *= 2;
+          pool_size += pool_size / 2;
+          pool_.reserve(pool_size);  // exactly: resize alone would double the capacity
+          free_.reserve(pool_size);
           pool_.resize(pool_size);
           free_.resize(pool_size);
           pool = pool_.data();

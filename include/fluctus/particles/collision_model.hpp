@@ -122,6 +122,8 @@ class CollisionModel {
   virtual CollisionStats collide(ParticleStore& store, const CollisionContext& ctx) = 0;
   /// \brief Bytes of model state per cell (for the memory budget).
   [[nodiscard]] virtual std::size_t bytes_per_cell() const = 0;
+  /// \brief Bytes of scratch the model keeps between sweeps, whatever the cell count.
+  [[nodiscard]] virtual std::size_t scratch_bytes() const { return 0; }
   /// \brief The collision virial of the last sweep, nullptr if the model does not record it.
   [[nodiscard]] virtual const CollisionVirial* last_virial() const { return nullptr; }
   /// \brief The collision virial summed over every sweep so far, nullptr if not recorded.

@@ -94,7 +94,7 @@ class Dsmc {
   /// \brief The collision model, for restoring its state.
   [[nodiscard]] CollisionModel* model() { return model_.get(); }
   /// \brief Memory per particle in bytes: the store's (ParticleStore::bytes_per_particle)
-  /// plus the model's per-cell state divided by the particles.
+  /// plus the model's per-cell state and scratch divided by the particles.
   [[nodiscard]] double bytes_per_particle() const;
 
  private:

@@ -35,6 +35,7 @@ class NtcHardSphere final : public CollisionModel {
   [[nodiscard]] std::string name() const override { return "dsmc"; }
   CollisionStats collide(ParticleStore& store, const CollisionContext& ctx) override;
   [[nodiscard]] std::size_t bytes_per_cell() const override { return 2 * sizeof(double); }
+  [[nodiscard]] std::size_t scratch_bytes() const override;
 
   /// \brief v_r,max of every cell (length/time units).
   [[nodiscard]] const std::vector<double>& vr_max() const { return vr_max_; }
