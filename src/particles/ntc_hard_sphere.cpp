@@ -62,10 +62,11 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   double* __restrict vy = store.v(1);
   double* __restrict vz = store.v(2);
   const std::size_t ncell = store.num_cells();
-  // Cells a chunk at a time (64 of them: the scratch stays a few kB): first every cell's candidate count (and the
-  // remainder carried on), then the Philox blocks of all the chunk's
-  // candidates in one vectorised call (both blocks of every candidate: cheaper
-  // than a scalar call for the accepted ones), then the pairs cell by cell.
+  // Cells a chunk at a time (64 of them, so the scratch stays a few kB):
+  // first every cell's candidate count (and the remainder carried on), then
+  // the Philox blocks of all the chunk's candidates in one vectorised call
+  // (both blocks of every candidate: cheaper than a scalar call for the
+  // accepted ones), then the pairs cell by cell.
   constexpr std::size_t kChunk = 64, kAhead = 4;
   if (ncand_.size() < kChunk) ncand_.resize(kChunk);
   for (std::size_t c0 = 0; c0 < ncell; c0 += kChunk) {
