@@ -248,6 +248,22 @@ TEST(ParticleStore, ResortAfterSmallAndFarMovesIsExact) {
   }
 }
 
+// cell_id_order on ids above 2^32 (whose low words alone would order them
+// wrongly), in cells of up to 8, 16, 32 and more than 32 particles.
+TEST(ParticleStore, CellIdOrderWithWideIds) {
+  for (const std::size_t n : {std::size_t{300}, std::size_t{700}, std::size_t{1500}, std::size_t{2500}}) {
+    Fixture f;
+    f.fill(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint64_t& id = f.store.id()[i];
+      if (i % 3 == 0) id += std::uint64_t{5} << 40;
+      else if (i % 3 == 1) id += std::uint64_t{1} << 32;
+    }
+    f.store.sort_by_cell(f.idx);
+    EXPECT_TRUE(sorted_by_cell(f.store, f.idx)) << n << " particles";
+  }
+}
+
 TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
   Fixture f;
   f.store.reserve(3000);
