@@ -800,15 +800,17 @@ void Rng::blocks(RngPurpose purpose, std::uint32_t step, std::uint32_t stage, co
   // Counters {block index, id low, id high, step}, a group at a time.
   constexpr std::size_t kGroup = 256;
   u32 c[4][kGroup];
-  std::fill_n(c[3], kGroup, step);
   for (std::size_t l0 = 0; l0 < n; l0 += kGroup) {
     const std::size_t m = std::min(kGroup, n - l0);
+    u32 largest = 0;
     for (std::size_t l = 0; l < m; ++l) {
-      check_index(block_index[l0 + l], "block index", "Rng::blocks");
       c[0][l] = block_index[l0 + l];
       c[1][l] = static_cast<u32>(id[l0 + l]);
       c[2][l] = static_cast<u32>(id[l0 + l] >> 32);
+      c[3][l] = step;
+      largest = std::max(largest, block_index[l0 + l]);
     }
+    check_index(largest, "block index", "Rng::blocks");
     detail::philox4x32_10_batch(isa, seed_, k1, c[0], c[1], c[2], c[3], w01 + l0, w23 + l0, m);
   }
 }
