@@ -72,15 +72,17 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   for (std::size_t c0 = 0; c0 < ncell; c0 += kChunk) {
     const std::size_t c1 = std::min(ncell, c0 + kChunk);
     std::size_t blocks = 0;
+    // Without branches (so it vectorises): a cell of 0 or 1 particles has
+    // n (n - 1) = ±0, so its select is its remainder (< 1) and nothing changes.
     for (std::size_t c = c0; c < c1; ++c) {
-      const std::uint32_t n = store.cell_count(c);
-      std::uint32_t ncand = 0;
-      if (n >= 2) {
-        const double select = static_cast<double>(n) * (n - 1) * coeff * vr_max_[c] + remainder_[c];
-        ncand = static_cast<std::uint32_t>(select);
-        remainder_[c] = select - ncand;
-      }
+      const double n = store.cell_count(c);
+      const double select = n * (n - 1.0) * coeff * vr_max_[c] + remainder_[c];
+      const auto ncand = static_cast<std::uint32_t>(select);
+      remainder_[c] = select - ncand;
       ncand_[c - c0] = ncand;
+    }
+    for (std::size_t c = c0; c < c1; ++c) {
+      const std::uint32_t ncand = ncand_[c - c0];
       if (ncand == 0) continue;
       if (block_id_.size() < blocks + 2 * ncand) {
         const std::size_t want = blocks + 2 * ncand + blocks / 2;
