@@ -103,8 +103,9 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
   }
   stats.received = recv_.size();
 
-  // 4. Close the gaps the leavers left (stable: the stayers keep their order,
-  // so each cell's id-sorted run survives for the sort's insertion pass).
+  // 4. Close the gaps the leavers left, stably: the stayers keep their order,
+  // so they stay near their slots for the sort's window (filling the gaps
+  // with the last particles sends those past the window: 2-4x slower).
   if (!leaving_.empty()) {
     std::uint32_t* cell = store.cell_buffer();
     double* x[3] = {store.x(0), store.x(1), store.x(2)};

@@ -4,8 +4,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -89,21 +87,6 @@ void ParticleStore::remove(std::size_t i) {
   --size_;
   sorted_ = false;
   cells_recorded_ = false;
-}
-
-ParticleStore::Slot ParticleStore::load(std::size_t i) const {
-  return {{x_[0][i], x_[1][i], x_[2][i]}, {v_[0][i], v_[1][i], v_[2][i]}, id_[i], species_[i]};
-}
-
-void ParticleStore::store(std::size_t i, const Slot& s) {
-  x_[0][i] = s.x[0];
-  x_[1][i] = s.x[1];
-  x_[2][i] = s.x[2];
-  v_[0][i] = s.v[0];
-  v_[1][i] = s.v[1];
-  v_[2][i] = s.v[2];
-  id_[i] = s.id;
-  species_[i] = s.species;
 }
 
 namespace {

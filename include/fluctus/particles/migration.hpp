@@ -24,9 +24,10 @@ struct MigrationStats {
 /// A particle may go to any rank (a fast particle, a periodic wrap across a
 /// thin block): destinations come from the owner map, counts travel by one
 /// MPI_Alltoall and the particles (64-byte records: x, v, id, species) by one
-/// MPI_Alltoallv. The stayers keep their order, arrivals are appended; the
-/// sort by (cell, id) that follows makes the storage order irrelevant, which
-/// is what makes runs bitwise independent of the rank count.
+/// MPI_Alltoallv. The stayers keep their order, arrivals are appended; pairs
+/// and cell sums take a cell's particles by id (ParticleStore::cell_id_order),
+/// which makes the storage order irrelevant and runs bitwise independent of
+/// the rank count.
 /// Buffers are kept between calls (no allocation in a steady state).
 class Migrator {
  public:

@@ -5,7 +5,6 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 #include "fluctus/core/grid.hpp"
@@ -149,8 +148,6 @@ class ParticleStore {
     Slot slot;
   };
   void grow(std::size_t n);
-  [[nodiscard]] Slot load(std::size_t i) const;
-  void store(std::size_t i, const Slot& s);
 
   std::array<std::vector<double>, 3> x_;
   std::array<std::vector<double>, 3> v_;
@@ -158,7 +155,7 @@ class ParticleStore {
   std::vector<std::uint8_t> species_;
   std::vector<std::uint32_t> key_;      // sort: the cell of every particle, then its destination slot
   std::vector<std::uint32_t> offsets_;  // num_cells + 1
-  // The sort's scratch: the odd-slot counters of each cell (num_cells + 1),
+  // The sort's scratch: the counters of the upper half's slots (num_cells + 1),
   // then the window: a particle waiting for slot u (at most reach ahead) is
   // pool_[scratch_[reach + u mod reach]], found by scratch_[u mod reach] == u.
   std::vector<std::uint32_t> scratch_;
