@@ -30,6 +30,7 @@ add_library(fluctus
   core/decomposition.cpp
   core/field.cpp
   core/grid.cpp
+  core/huge_pages.cpp
   core/log.cpp
   core/rng.cpp
   core/timers.cpp

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fluctus/core/grid.hpp"
+#include "fluctus/core/huge_pages.hpp"
 
 namespace fluctus::particles {
 
@@ -149,12 +150,16 @@ class ParticleStore {
   };
   void grow(std::size_t n);
 
-  std::array<std::vector<double>, 3> x_;
-  std::array<std::vector<double>, 3> v_;
-  std::vector<std::uint64_t> id_;
-  std::vector<std::uint8_t> species_;
-  std::vector<std::uint32_t> key_;      // sort: the cell of every particle, then its destination slot
-  std::vector<std::uint32_t> offsets_;  // num_cells + 1
+  // The per-particle and per-cell arrays, in huge pages once they are large
+  // (every pass of a step streams all of them at once).
+  template <class T>
+  using Array = std::vector<T, core::HugePageAllocator<T>>;
+  std::array<Array<double>, 3> x_;
+  std::array<Array<double>, 3> v_;
+  Array<std::uint64_t> id_;
+  Array<std::uint8_t> species_;
+  Array<std::uint32_t> key_;      // sort: the cell of every particle, then its destination slot
+  Array<std::uint32_t> offsets_;  // num_cells + 1
   // The sort's scratch: the counters of the upper half's slots (num_cells + 1),
   // then the window: a particle waiting for slot u (at most reach ahead) is
   // pool_[scratch_[reach + u mod reach]], found by scratch_[u mod reach] == u.
