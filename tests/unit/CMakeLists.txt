@@ -1,6 +1,7 @@
 fluctus_add_test(test_core_grid_field SOURCES core/test_grid_field.cpp LABELS unit)
 fluctus_add_test(test_core_config SOURCES core/test_config.cpp LABELS unit)
 fluctus_add_test(test_core_rng SOURCES core/test_rng.cpp LABELS unit)
+fluctus_add_test(test_core_huge_pages SOURCES core/test_huge_pages.cpp LABELS unit)
 fluctus_add_test(test_core_log SOURCES core/test_log.cpp LABELS unit)
 fluctus_add_test(test_io_h5_file SOURCES io/test_h5_file.cpp LABELS unit)
 fluctus_add_test(test_sim_simulation SOURCES sim/test_simulation.cpp LABELS unit)
