@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fluctus/core/error.hpp"
@@ -73,7 +74,7 @@ bool trace(ParticleStore& s, std::size_t i, const double* x0, const double* x_ta
     const auto u = static_cast<std::size_t>(d);
     x[d] = std::fmin(std::fmax(x0[d], b.lo[u]), b.hi[u]);
   }
-  const std::uint64_t pid = s.id()[i];
+  const std::uint64_t pid = std::as_const(s).id()[i];
   std::uint32_t hits = 0;
   double t_left = dt;
   bool first = true;

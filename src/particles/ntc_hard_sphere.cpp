@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
 
 #include "fluctus/core/error.hpp"
 
@@ -115,7 +116,7 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
         __builtin_prefetch(vx + b, 1);
         __builtin_prefetch(vy + b, 1);
         __builtin_prefetch(vz + b, 1);
-        __builtin_prefetch(store.id() + b);
+        __builtin_prefetch(std::as_const(store).id() + b);
       }
       const std::uint32_t ncand = ncand_[c - c0];
       if (ncand == 0) continue;

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "fluctus/core/error.hpp"
 
@@ -70,6 +71,7 @@ std::size_t ParticleStore::add(const std::array<double, 3>& position,
   }
   id_[i] = id;
   species_[i] = species;
+  ids_below_2_32_ = ids_below_2_32_ && (id >> 32) == 0;
   sorted_ = false;
   cells_recorded_ = false;
   return i;
@@ -130,6 +132,15 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     for (std::size_t i = 0; i < n; ++i) key[i] = indexer.cell_of(px[i], py[i], pz[i]);
   }
   cells_recorded_ = false;  // key_ becomes the destinations
+  if (!ids_checked_) {
+    // Whether every id is below 2^32 (cell_id_order then ranks their low
+    // words), after the ids were handed out for writing (id()).
+    std::uint64_t bits = 0;
+    const std::uint64_t* ids = id_.data();
+    for (std::size_t i = 0; i < n; ++i) bits |= ids[i];
+    ids_below_2_32_ = (bits >> 32) == 0;
+    ids_checked_ = true;
+  }
   std::fill(offsets_.begin(), offsets_.end(), 0u);
   std::fill_n(upper, num_cells_ + 1, 0u);
   for (std::size_t p = 0; p < half; ++p) {
@@ -315,40 +326,66 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
 namespace {
 
 // order[rank of id[k] among id[0, n)] = b + k for n <= kRankBlock unique ids.
-// The ranks of all k at once: up to four 8-lane vectors of ids (padded with
-// the largest id), and for each j a compare of id[j] against all of them; GCC
-// vector extensions, cloned per ISA (64-bit unsigned compares need AVX2 or AVX-512).
+// The ranks of all k at once: the ids in V vectors of 64 bytes (padded with
+// the largest key), and for each j a compare of id[j] against all of them;
+// GCC vector extensions, cloned per ISA (64-bit unsigned compares need AVX2
+// or AVX-512). Keys are the ids themselves (T = 64 bits, 8 lanes a vector) or,
+// when every id of the store is below 2^32, their low words (16 lanes: a
+// cell of up to 16 particles in one vector, half the compares).
 constexpr std::uint32_t kRankBlock = 32;
-using U64x8 = std::uint64_t __attribute__((vector_size(64)));
-using I64x8 = std::int64_t __attribute__((vector_size(64)));
-template <std::uint32_t V>
+template <class T>
+struct Vector64;  // 64-byte vectors of keys and of ranks
+template <>
+struct Vector64<std::uint64_t> {
+  using Key = std::uint64_t __attribute__((vector_size(64)));
+  using Rank = std::int64_t __attribute__((vector_size(64)));
+};
+template <>
+struct Vector64<std::uint32_t> {
+  using Key = std::uint32_t __attribute__((vector_size(64)));
+  using Rank = std::int32_t __attribute__((vector_size(64)));
+};
+template <class T, std::uint32_t V>
 [[gnu::always_inline]] inline void rank_vectors(const std::uint64_t* id, std::uint32_t n, std::uint32_t b,
                                                 std::uint32_t* order) {
-  alignas(64) std::uint64_t pad[8 * V];
-  for (std::uint32_t j = 0; j < 8 * V; ++j) pad[j] = j < n ? id[j] : std::numeric_limits<std::uint64_t>::max();
-  U64x8 lane[V];
-  I64x8 rank[V];
+  constexpr std::uint32_t kLanes = 64 / sizeof(T);
+  using Key = typename Vector64<T>::Key;
+  using Rank = typename Vector64<T>::Rank;
+  alignas(64) T pad[kLanes * V];
+  for (std::uint32_t j = 0; j < kLanes * V; ++j) pad[j] = j < n ? static_cast<T>(id[j]) : std::numeric_limits<T>::max();
+  Key lane[V];
+  Rank rank[V];
   for (std::uint32_t q = 0; q < V; ++q) {
-    std::memcpy(&lane[q], pad + 8 * q, sizeof lane[q]);
-    rank[q] = I64x8{};
+    std::memcpy(&lane[q], pad + kLanes * q, sizeof lane[q]);
+    rank[q] = Rank{};
   }
   for (std::uint32_t j = 0; j < n; ++j) {
-    const U64x8 bj = U64x8{} + pad[j];
-    for (std::uint32_t q = 0; q < V; ++q) rank[q] -= static_cast<I64x8>(bj < lane[q]);  // -1 where id[j] is below
+    const Key bj = Key{} + pad[j];
+    for (std::uint32_t q = 0; q < V; ++q) rank[q] -= static_cast<Rank>(bj < lane[q]);  // -1 where id[j] is below
   }
-  alignas(64) std::int64_t r[8 * V];
-  for (std::uint32_t q = 0; q < V; ++q) std::memcpy(r + 8 * q, &rank[q], sizeof rank[q]);
+  alignas(64) std::make_signed_t<T> r[kLanes * V];
+  for (std::uint32_t q = 0; q < V; ++q) std::memcpy(r + kLanes * q, &rank[q], sizeof rank[q]);
   for (std::uint32_t k = 0; k < n; ++k) order[r[k]] = b + k;
 }
 __attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small(const std::uint64_t* id,
                                                                               std::uint32_t n, std::uint32_t b,
                                                                               std::uint32_t* order) {
   if (n <= 8) {
-    rank_vectors<1>(id, n, b, order);
+    rank_vectors<std::uint64_t, 1>(id, n, b, order);
   } else if (n <= 16) {
-    rank_vectors<2>(id, n, b, order);
+    rank_vectors<std::uint64_t, 2>(id, n, b, order);
   } else {
-    rank_vectors<4>(id, n, b, order);
+    rank_vectors<std::uint64_t, 4>(id, n, b, order);
+  }
+}
+__attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small_low_words(const std::uint64_t* id,
+                                                                                        std::uint32_t n,
+                                                                                        std::uint32_t b,
+                                                                                        std::uint32_t* order) {
+  if (n <= 16) {
+    rank_vectors<std::uint32_t, 1>(id, n, b, order);
+  } else {
+    rank_vectors<std::uint32_t, 2>(id, n, b, order);
   }
 }
 
@@ -361,7 +398,11 @@ void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   // Cells of more than 32 (rare at the usual 10-20 per cell) sort their slots.
   const std::uint32_t b = offsets_[c], n = offsets_[c + 1] - b;
   if (n <= kRankBlock) {
-    rank_small(id_.data() + b, n, b, order);
+    if (ids_below_2_32_) {
+      rank_small_low_words(id_.data() + b, n, b, order);
+    } else {
+      rank_small(id_.data() + b, n, b, order);
+    }
     return;
   }
   for (std::uint32_t k = 0; k < n; ++k) order[k] = b + k;

@@ -96,7 +96,12 @@ class ParticleStore {
   /// \brief Velocity component d (0..2) of every particle (length/time units).
   [[nodiscard]] double* v(int d) { return v_[static_cast<std::size_t>(d)].data(); }
   [[nodiscard]] const double* v(int d) const { return v_[static_cast<std::size_t>(d)].data(); }
-  [[nodiscard]] std::uint64_t* id() { return id_.data(); }
+  /// \brief Global ids. Non-const access makes the next sort check again
+  /// whether all are below 2^32 (then cell_id_order ranks 32-bit words).
+  [[nodiscard]] std::uint64_t* id() {
+    ids_checked_ = false;
+    return id_.data();
+  }
   [[nodiscard]] const std::uint64_t* id() const { return id_.data(); }
   [[nodiscard]] std::uint8_t* species() { return species_.data(); }
   [[nodiscard]] const std::uint8_t* species() const { return species_.data(); }
@@ -171,6 +176,9 @@ class ParticleStore {
   std::size_t num_cells_ = 0;
   bool sorted_ = false;
   bool cells_recorded_ = false;  // key_ holds every particle's cell (record_cells)
+  // Every id is below 2^32: known while ids_checked_ (add keeps it, id() drops it).
+  bool ids_below_2_32_ = true;
+  bool ids_checked_ = true;
 };
 
 }  // namespace fluctus::particles

@@ -262,6 +262,18 @@ TEST(ParticleStore, CellIdOrderWithWideIds) {
     f.store.sort_by_cell(f.idx);
     EXPECT_TRUE(sorted_by_cell(f.store, f.idx)) << n << " particles";
   }
+  // Ids below 2^32 are ranked by their low words; one wide id added later
+  // (by add, not through id()) must bring back the full compare: its low word
+  // is below every other id's.
+  Fixture f;
+  f.fill(400);
+  f.store.sort_by_cell(f.idx);
+  ASSERT_TRUE(sorted_by_cell(f.store, f.idx));
+  for (std::uint32_t k = 0; k < 16; ++k)
+    f.store.add({f.grid.origin(0) + 0.1, f.grid.origin(1) + 0.1, f.grid.origin(2) + 0.1}, {0.0, 0.0, 0.0},
+                (std::uint64_t{1} << 32) + k);
+  f.store.sort_by_cell(f.idx);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx)) << "wide ids added after a sort of narrow ones";
 }
 
 TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
