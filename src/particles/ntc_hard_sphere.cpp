@@ -112,11 +112,15 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
         // The velocities and ids of the cell kAhead on: the two random
         // particles a candidate touches per cell defeat the hardware
         // prefetcher (-0.8 ns per particle-step at 10^6).
-        const std::uint32_t b = store.cell_begin(c + kAhead);
+        const std::uint32_t b = store.cell_begin(c + kAhead), e = store.cell_end(c + kAhead) - 1;
         __builtin_prefetch(vx + b, 1);
         __builtin_prefetch(vy + b, 1);
         __builtin_prefetch(vz + b, 1);
         __builtin_prefetch(std::as_const(store).id() + b);
+        __builtin_prefetch(vx + e, 1);
+        __builtin_prefetch(vy + e, 1);
+        __builtin_prefetch(vz + e, 1);
+        __builtin_prefetch(std::as_const(store).id() + e);
       }
       const std::uint32_t ncand = ncand_[c - c0];
       if (ncand == 0) continue;
