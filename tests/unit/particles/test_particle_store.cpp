@@ -248,6 +248,55 @@ TEST(ParticleStore, ResortAfterSmallAndFarMovesIsExact) {
   }
 }
 
+// A box big enough for the sort's window (the fixture's 60 cells only ever
+// take the cycle walk): small moves, far ones (which wait in the heap), a
+// complete reshuffle (back to the cycle walk) and particles added between
+// sorts.
+TEST(ParticleStore, SteadyStateSortsAreExactAndStable) {
+  const core::Grid grid{{12, 12, 12}, {12.0, 12.0, 12.0}, {0.0, 0.0, 0.0}};
+  const CellIndexer idx{grid};
+  ParticleStore store{static_cast<std::size_t>(grid.num_cells())};
+  const core::Rng rng{77};
+  constexpr std::size_t n = 12000;
+  for (std::size_t p = 0; p < n; ++p) {
+    std::array<double, 3> x{}, v{};
+    for (int d = 0; d < 3; ++d) {
+      x[d] = 12.0 * rng.uniform(core::RngPurpose::kTest, p, 0, 0, d);
+      v[d] = rng.normal(core::RngPurpose::kTest, p, 0, 1, d);
+    }
+    store.add(x, v, (p * 2654435761u) % 16384u);
+  }
+  store.sort_by_cell(idx);
+  ASSERT_TRUE(sorted_by_cell(store, idx));
+  for (std::uint32_t round = 1; round <= 8; ++round) {
+    const bool reshuffle = round == 5;
+    for (std::size_t i = 0; i < store.size(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        double& x = store.x(d)[i];
+        const double u = rng.uniform(core::RngPurpose::kTest, store.id()[i], round, 1, d);
+        if (reshuffle) {
+          x = 12.0 * u;
+        } else if (i % 400 == 3) {
+          x = 12.0 - x;  // to the far corner: past the window
+        } else {
+          x += 0.6 * (u - 0.5);
+        }
+        x = std::clamp(x, 0.0, std::nextafter(12.0, 0.0));
+      }
+    if (round == 7)
+      for (std::uint32_t k = 0; k < 50; ++k)
+        store.add({0.5 + 0.2 * k, 6.5, 11.9}, {0.0, 0.0, 0.0}, 20000 + k);
+    const auto before = by_id(store);
+    const auto was = slots(store);
+    store.sort_by_cell(idx);
+    EXPECT_TRUE(sorted_by_cell(store, idx)) << "round " << round;
+    if (round != 7) {
+      EXPECT_TRUE(stable(was, store)) << "round " << round;  // (the added ones have no old slot)
+    }
+    EXPECT_TRUE(same_particles(before, store)) << "round " << round;
+  }
+}
+
 // cell_id_order on ids above 2^32 (whose low words alone would order them
 // wrongly), in cells of up to 8, 16, 32 and more than 32 particles.
 TEST(ParticleStore, CellIdOrderWithWideIds) {
