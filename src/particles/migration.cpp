@@ -3,6 +3,7 @@
 #include "fluctus/particles/migration.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -46,6 +47,7 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
           static_cast<std::uint64_t>(gk) < static_cast<std::uint64_t>(n2)) [[likely]] {
         cell[i] = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
       } else {
+        cell[i] = store.sorted_cell_of_slot(i);  // where this gap lies in the cell order
         leaving_.push_back(static_cast<std::uint32_t>(i));
         dest_.push_back(dom.owner(gi + lo0, gj + lo1, gk + lo2));
       }
@@ -103,59 +105,81 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
   }
   stats.received = recv_.size();
 
-  // 4. Close the gaps the leavers left, stably: the stayers keep their order,
-  // so they stay near their slots for the sort's window (filling the gaps
-  // with the last particles sends those past the window: 2-4x slower).
-  if (!leaving_.empty()) {
-    std::uint32_t* cell = store.cell_buffer();
-    double* x[3] = {store.x(0), store.x(1), store.x(2)};
-    double* v[3] = {store.v(0), store.v(1), store.v(2)};
-    std::uint64_t* id = store.id();
-    std::uint8_t* sp = store.species();
-    std::size_t w = leaving_[0];
-    std::size_t next = 0;
-    for (std::size_t i = leaving_[0]; i < n; ++i) {
-      if (next < leaving_.size() && leaving_[next] == i) {
-        ++next;
-        continue;
-      }
-      for (int d = 0; d < 3; ++d) {
-        x[d][w] = x[d][i];
-        v[d][w] = v[d][i];
-      }
-      id[w] = id[i];
-      sp[w] = sp[i];
-      cell[w] = cell[i];
-      ++w;
-    }
-    n = w;
+  // 4. The arrivals' local cells, and the arrivals in (cell, index) order.
+  const std::size_t na = recv_.size();
+  arrival_cell_.resize(na);
+  arrival_order_.resize(na);
+  for (std::size_t m = 0; m < na; ++m) {
+    const Record& r = recv_[m];
+    const std::int64_t gi = global_.index(r.x[0], 0) - lo0;
+    const std::int64_t gj = global_.index(r.x[1], 1) - lo1;
+    const std::int64_t gk = global_.index(r.x[2], 2) - lo2;
+    if (gi < 0 || gi >= n0 || gj < 0 || gj >= n1 || gk < 0 || gk >= n2)
+      throw Error(ErrorKind::kRuntime, "particle id " + std::to_string(r.id),
+                  "Migrator: received a particle this rank does not own");
+    arrival_cell_[m] = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
+    arrival_order_[m] = static_cast<std::uint32_t>(m);
   }
-  // 5. Append the arrivals with their local cells. resize() keeps the cell
-  // buffer's contents (it only forgets that they are valid).
-  const std::size_t kept = n;
-  store.resize(kept + recv_.size());
+  std::sort(arrival_order_.begin(), arrival_order_.end(), [this](std::uint32_t a, std::uint32_t b) {
+    return arrival_cell_[a] != arrival_cell_[b] ? arrival_cell_[a] < arrival_cell_[b] : a < b;
+  });
+  // 5. Arrivals take the leavers' slots where both lie within a row of
+  // cells of each other in the cell order (a gap's place is the cell that
+  // held its slot at the last sort): they land near their place, within the
+  // sort's window.
+  // The others are appended (resize keeps the cell buffer's contents), and
+  // the leavers left over are dropped by the sort. Closing the gaps instead
+  // would copy every particle after the first one once more (a whole pass
+  // over the arrays); filling them in any order sends particles past the
+  // window, which the sort then widens.
+  constexpr std::uint32_t kAppend = std::numeric_limits<std::uint32_t>::max();
+  std::uint32_t* cell = store.cell_buffer();
+  const auto row = static_cast<std::uint32_t>(n0);
+  arrival_slot_.assign(na, kAppend);
+  spare_.clear();  // the leavers' slots no arrival took
+  std::size_t appended = 0;
   {
-    std::uint32_t* cell = store.cell_buffer();
+    std::size_t g = 0;
+    for (std::size_t k = 0; k < na; ++k) {
+      const std::uint32_t ca = arrival_cell_[arrival_order_[k]];
+      while (g < leaving_.size() && cell[leaving_[g]] + row < ca) spare_.push_back(leaving_[g++]);
+      if (g < leaving_.size() && cell[leaving_[g]] <= ca + row) {
+        arrival_slot_[k] = leaving_[g++];
+      } else {
+        ++appended;
+      }
+    }
+    spare_.insert(spare_.end(), leaving_.begin() + static_cast<std::ptrdiff_t>(g), leaving_.end());
+  }
+  // Arrivals that would grow the arrays (a first migration of a whole initial
+  // state: arrays grown for that moment would stay large for the run) take
+  // the spare slots, wherever they are.
+  std::size_t s = 0;
+  for (std::size_t k = 0; k < na && n + appended > store.capacity() && s < spare_.size(); ++k)
+    if (arrival_slot_[k] == kAppend) {
+      arrival_slot_[k] = spare_[s++];
+      --appended;
+    }
+  for (; s < spare_.size(); ++s) store.drop_at_sort(spare_[s]);
+  store.resize(n + appended);
+  {
+    cell = store.cell_buffer();
     double* x[3] = {store.x(0), store.x(1), store.x(2)};
     double* v[3] = {store.v(0), store.v(1), store.v(2)};
     std::uint64_t* id = store.id();
     std::uint8_t* sp = store.species();
-    for (std::size_t m = 0; m < recv_.size(); ++m) {
+    std::size_t next = n;
+    for (std::size_t k = 0; k < na; ++k) {
+      const std::size_t m = arrival_order_[k];
       const Record& r = recv_[m];
-      const std::size_t i = kept + m;
+      const std::size_t i = arrival_slot_[k] != kAppend ? arrival_slot_[k] : next++;
       for (int d = 0; d < 3; ++d) {
         x[d][i] = r.x[d];
         v[d][i] = r.v[d];
       }
       id[i] = r.id;
       sp[i] = static_cast<std::uint8_t>(r.species);
-      const std::int64_t gi = global_.index(r.x[0], 0) - lo0;
-      const std::int64_t gj = global_.index(r.x[1], 1) - lo1;
-      const std::int64_t gk = global_.index(r.x[2], 2) - lo2;
-      if (gi < 0 || gi >= n0 || gj < 0 || gj >= n1 || gk < 0 || gk >= n2)
-        throw Error(ErrorKind::kRuntime, "particle id " + std::to_string(r.id),
-                    "Migrator: received a particle this rank does not own");
-      cell[i] = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
+      cell[i] = arrival_cell_[m];
     }
   }
   store.record_cells();

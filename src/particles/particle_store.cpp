@@ -25,7 +25,7 @@ CellIndexer::CellIndexer(const core::Grid& cells) {
     throw Error(ErrorKind::kConfig, "particles", "more than 2^32 particle cells on one rank");
 }
 
-ParticleStore::ParticleStore(std::size_t num_cells) : offsets_(num_cells + 1, 0), num_cells_(num_cells) {}
+ParticleStore::ParticleStore(std::size_t num_cells) : offsets_(num_cells + 2, 0), num_cells_(num_cells) {}
 
 void ParticleStore::grow(std::size_t n) {
   cells_recorded_ = false;
@@ -120,11 +120,18 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   // window's storage, which the permutation only needs later): consecutive
   // particles mostly share a cell, and one set would chain every increment
   // through a store and a reload.
-  if (scratch_.size() < num_cells_ + 1) scratch_.resize(num_cells_ + 1);
+  if (scratch_.size() < num_cells_ + 2) scratch_.resize(num_cells_ + 2);
   std::uint32_t* __restrict upper = scratch_.data();
   const std::size_t half = n / 2, lo_end = n - half;  // lower half [0, lo_end), upper [lo_end, n)
   // 1. Cell of every particle (unless the streaming loop recorded them) and
-  // the histograms (off[c + 1] and upper[c + 1] count cell c).
+  // the histograms (off[c + 1] and upper[c + 1] count cell c). Recorded cells
+  // may hold drop_cell() = num_cells: those particles are counted in one more
+  // bucket past the last cell, sorted behind every kept particle and cut off.
+  if (!cells_recorded_ && drops_ > 0)
+    throw Error("ParticleStore::sort_by_cell: " + std::to_string(drops_) +
+                " particles are marked for removal, but the recorded cells were forgotten "
+                "(positions taken for writing after the marks)");
+  drops_ = 0;
   if (!cells_recorded_) {
     const double* px = x_[0].data();
     const double* py = x_[1].data();
@@ -142,7 +149,7 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     ids_checked_ = true;
   }
   std::fill(offsets_.begin(), offsets_.end(), 0u);
-  std::fill_n(upper, num_cells_ + 1, 0u);
+  std::fill_n(upper, num_cells_ + 2, 0u);
   for (std::size_t p = 0; p < half; ++p) {
     ++off[key[p] + 1];
     ++upper[key[lo_end + p] + 1];
@@ -153,13 +160,14 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   // lower count). So the sort is stable: the upper half's particles of a cell
   // come after the lower half's.
   std::uint32_t run = 0;
-  for (std::size_t c = 0; c < num_cells_; ++c) {
+  for (std::size_t c = 0; c <= num_cells_; ++c) {  // the cells and the drop bucket
     const std::uint32_t lower = off[c + 1], rest = upper[c + 1];
     off[c] = run;
     upper[c] = run + lower;
     run += lower + rest;
   }
-  off[num_cells_] = run;
+  off[num_cells_ + 1] = run;
+  const std::size_t kept = off[num_cells_];  // the drop bucket starts after every kept particle
   // 3. Stable destinations, in place over the cells; upper[c] then ends cell
   // c, which restores the starts.
   // Then a log2 histogram of how far ahead particles move, for the window's
@@ -171,12 +179,12 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     key[lo_end + p] = upper[key[lo_end + p]]++;
   }
   if (lo_end > half) key[half] = off[key[half]]++;
-  for (std::size_t c = num_cells_; c > 0; --c) off[c] = upper[c - 1];
+  for (std::size_t c = num_cells_ + 1; c > 0; --c) off[c] = upper[c - 1];
   if (num_cells_ > 0) off[0] = 0;
   std::array<std::uint64_t, 34> ahead{};
   for (std::size_t i = 0; i < n; i += kAheadStride) {
     const std::uint32_t u = key[i];
-    ++ahead[u > i ? std::bit_width(u - i) : 0];
+    ++ahead[u > i && u < kept ? std::bit_width(u - i) : 0];  // (the dropped are not moved: below)
   }
 
   // 4. Apply the permutation in place in one sequential pass (the arrays
@@ -233,6 +241,7 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
       }
       put(i, carry);
     }
+    size_ = kept;
     sorted_ = true;
     return;
   }
@@ -276,6 +285,7 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     std::size_t to = u;
     if (u > t) {
       if (u - t > mask) [[unlikely]] {
+        if (u >= kept) continue;  // dropped: its slot is past the end, nothing waits for it
         far_.push_back({u, Slot{{ex, ey, ez}, {eu, ev, ew}, eid, esp}});
         std::push_heap(far_.begin(), far_.end(), later);
         next_far = far_.front().to;
@@ -320,6 +330,7 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   }
 
   if (!far_.empty()) throw Error("ParticleStore::sort_by_cell: internal error, a particle found no slot");
+  size_ = kept;  // the dropped particles went to the slots past the last cell
   sorted_ = true;
 }
 
@@ -408,6 +419,13 @@ void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   for (std::uint32_t k = 0; k < n; ++k) order[k] = b + k;
   const std::uint64_t* all = id_.data();
   std::sort(order, order + n, [all](std::uint32_t p, std::uint32_t q) { return all[p] < all[q]; });
+}
+
+std::uint32_t ParticleStore::sorted_cell_of_slot(std::size_t i) const {
+  if (num_cells_ == 0) return 0;
+  const auto* first = offsets_.data();
+  const auto* it = std::upper_bound(first, first + num_cells_, static_cast<std::uint32_t>(i));
+  return it == first ? 0u : static_cast<std::uint32_t>(it - first - 1);
 }
 
 double ParticleStore::bytes_per_particle() const {

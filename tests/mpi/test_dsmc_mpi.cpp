@@ -187,8 +187,8 @@ TEST(Migration, ParticlesReachTheirOwnersCountsConserved) {
     store.add(x, {double(p), 0.0, 0.0}, id, static_cast<std::uint8_t>(p % 3));
   }
   Migrator m(domain);
+  const std::size_t before = store.size();
   const MigrationStats s = m.migrate(store);
-  EXPECT_EQ(world.sum(static_cast<std::int64_t>(store.size())), 200 * world.size());
   EXPECT_EQ(world.sum(static_cast<std::int64_t>(s.sent)), world.sum(static_cast<std::int64_t>(s.received)));
   if (world.size() > 1) {
     EXPECT_GT(world.sum(static_cast<std::int64_t>(s.sent)), 0);
@@ -196,19 +196,38 @@ TEST(Migration, ParticlesReachTheirOwnersCountsConserved) {
   ASSERT_TRUE(store.cells_recorded());
   const CellIndexer global(domain.global_cells());
   const core::Box& box = domain.local_box();
+  // (Through a const view: taking positions for writing would forget the recorded cells.)
+  const ParticleStore& view = store;
+  std::size_t marked = 0;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    const std::int64_t g[3] = {global.index(view.x(0)[i], 0), global.index(view.x(1)[i], 1),
+                               global.index(view.x(2)[i], 2)};
+    const bool mine = box.contains(int(g[0]), int(g[1]), int(g[2]));
+    if (!mine) {
+      EXPECT_EQ(store.cell_buffer()[i], store.drop_cell()) << "id " << view.id()[i];
+      ++marked;
+      continue;
+    }
+    const std::uint32_t local = static_cast<std::uint32_t>(((g[2] - box.lo[2]) * box.n[1] + (g[1] - box.lo[1])) * box.n[0] +
+                                                            (g[0] - box.lo[0]));
+    EXPECT_EQ(store.cell_buffer()[i], local);
+  }
+  // Arrivals took some leavers' slots, the others are appended; the leavers
+  // left over wait, marked, for the sort to drop them.
+  EXPECT_LE(marked, s.sent);
+  EXPECT_EQ(store.size(), before + s.received - (s.sent - marked));
+  // The sort drops the leavers and gives every cell its particles; every
+  // record travelled whole, and a second migration moves nothing.
+  store.sort_by_cell(CellIndexer(domain.local_cells()));
+  EXPECT_EQ(store.size(), before + s.received - s.sent);
+  EXPECT_EQ(world.sum(static_cast<std::int64_t>(store.size())), 200 * world.size());
   for (std::size_t i = 0; i < store.size(); ++i) {
     const std::int64_t g[3] = {global.index(store.x(0)[i], 0), global.index(store.x(1)[i], 1),
                                global.index(store.x(2)[i], 2)};
     EXPECT_TRUE(box.contains(int(g[0]), int(g[1]), int(g[2]))) << "id " << store.id()[i];
-    const std::uint32_t local = static_cast<std::uint32_t>(((g[2] - box.lo[2]) * box.n[1] + (g[1] - box.lo[1])) * box.n[0] +
-                                                            (g[0] - box.lo[0]));
-    EXPECT_EQ(store.cell_buffer()[i], local);
-    // The record travelled whole.
     EXPECT_EQ(store.v(0)[i], double(store.id()[i] % 1000));
     EXPECT_EQ(store.species()[i], (store.id()[i] % 1000) % 3);
   }
-  // The sort then gives every cell its particles, and a second migration moves nothing.
-  store.sort_by_cell(CellIndexer(domain.local_cells()));
   const MigrationStats again = m.migrate(store);
   EXPECT_EQ(world.sum(static_cast<std::int64_t>(again.sent)), 0);
 }

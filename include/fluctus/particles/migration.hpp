@@ -24,7 +24,12 @@ struct MigrationStats {
 /// A particle may go to any rank (a fast particle, a periodic wrap across a
 /// thin block): destinations come from the owner map, counts travel by one
 /// MPI_Alltoall and the particles (64-byte records: x, v, id, species) by one
-/// MPI_Alltoallv. The stayers keep their order, arrivals are appended; pairs
+/// MPI_Alltoallv. An arrival takes a leaver's slot near its own place in the
+/// cell order (both lie mostly in the block's boundary layers); the others
+/// are appended, and the leavers left over stay, marked
+/// ParticleStore::drop_cell(), until the sort drops them. No other particle
+/// moves. So migrate() must be followed by sort_by_cell()
+/// before the store is used (Dsmc::sort does both). Pairs
 /// and cell sums take a cell's particles by id (ParticleStore::cell_id_order),
 /// which makes the storage order irrelevant and runs bitwise independent of
 /// the rank count.
@@ -50,6 +55,10 @@ class Migrator {
   std::vector<std::uint32_t> leaving_;  // indices of the particles that leave
   std::vector<int> dest_;               // their destination ranks
   std::vector<Record> send_, recv_;
+  std::vector<std::uint32_t> arrival_cell_;  // local cell of each arrival
+  std::vector<std::uint32_t> arrival_order_;  // arrivals by (cell, index)
+  std::vector<std::uint32_t> arrival_slot_;   // the leaver's slot each takes (or none)
+  std::vector<std::uint32_t> spare_;          // the leavers' slots no arrival took
 };
 
 }  // namespace fluctus::particles

@@ -110,6 +110,7 @@ class ParticleStore {
   /// the arrays. Pointers from x(d),
   /// v(d), id() and species() stay valid. O(N + cells), allocation-free once
   /// capacity is reached (the side list of far movers keeps its capacity).
+  /// Particles whose recorded cell is drop_cell() are removed (size() shrinks).
   void sort_by_cell(const CellIndexer& indexer);
   /// \brief A buffer of size() 32-bit words for the cell of every particle,
   /// for a pass that computes positions anyway (the streaming loop) to fill
@@ -120,6 +121,18 @@ class ParticleStore {
   /// positions: the next sort_by_cell uses it. Forgotten on any non-const x()
   /// access, add, remove, resize or reserve, so a stale buffer is never used.
   void record_cells() { cells_recorded_ = true; }
+  /// \brief The cell_buffer() value of a particle that the next sort removes.
+  [[nodiscard]] std::uint32_t drop_cell() const { return static_cast<std::uint32_t>(num_cells_); }
+  /// \brief Marks particle i for removal by the next sort (its cell_buffer()
+  /// entry becomes drop_cell(); record_cells() must follow): the kept
+  /// particles keep their order, and nothing is moved but by the sort itself
+  /// (remove() moves the last particle; a compaction would move every particle
+  /// after the first gap once more). A sort that finds the recorded cells
+  /// forgotten while particles are marked throws.
+  void drop_at_sort(std::size_t i) {
+    key_[i] = drop_cell();
+    ++drops_;
+  }
   /// \brief True if cell_buffer() holds every particle's cell (record_cells() and nothing since).
   [[nodiscard]] bool cells_recorded() const { return cells_recorded_; }
   /// \brief True if the cell ranges are valid (no particle added, removed or moved since the sort).
@@ -131,6 +144,10 @@ class ParticleStore {
   /// \brief One past the last particle of cell c (valid while sorted()).
   [[nodiscard]] std::uint32_t cell_end(std::size_t c) const { return offsets_[c + 1]; }
   [[nodiscard]] std::uint32_t cell_count(std::size_t c) const { return offsets_[c + 1] - offsets_[c]; }
+  /// \brief The cell whose range held slot i at the last sort: a hint of where
+  /// slot i lies in the cell order once particles have moved (exact only while
+  /// sorted(); the Migrator places arrivals by it).
+  [[nodiscard]] std::uint32_t sorted_cell_of_slot(std::size_t i) const;
   /// \brief The slots of cell c in increasing id order: writes order[0, cell_count(c)).
   /// The (cell, id) order is unique, so whatever takes a cell's particles in
   /// this order gives the same result however they are stored (valid while sorted()).
@@ -164,7 +181,7 @@ class ParticleStore {
   Array<std::uint64_t> id_;
   Array<std::uint8_t> species_;
   Array<std::uint32_t> key_;      // sort: the cell of every particle, then its destination slot
-  Array<std::uint32_t> offsets_;  // num_cells + 1
+  Array<std::uint32_t> offsets_;  // num_cells + 2: the cells' starts, the end, the end of the dropped
   // The sort's scratch: the counters of the upper half's slots (num_cells + 1),
   // then the window: a particle waiting for slot u (at most reach ahead) is
   // pool_[scratch_[reach + u mod reach]], found by scratch_[u mod reach] == u.
@@ -174,6 +191,7 @@ class ParticleStore {
   std::vector<FarMover> far_;           // farther ones: a min-heap on `to`
   std::size_t size_ = 0;
   std::size_t num_cells_ = 0;
+  std::size_t drops_ = 0;  // particles marked by drop_at_sort since the last sort
   bool sorted_ = false;
   bool cells_recorded_ = false;  // key_ holds every particle's cell (record_cells)
   // Every id is below 2^32: known while ids_checked_ (add keeps it, id() drops it).

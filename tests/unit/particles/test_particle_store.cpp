@@ -14,6 +14,7 @@
 #include <tuple>
 #include <vector>
 
+#include "fluctus/core/error.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/dsmc.hpp"
 #include "fluctus/particles/initial_state.hpp"
@@ -297,6 +298,38 @@ TEST(ParticleStore, SteadyStateSortsAreExactAndStable) {
   }
 }
 
+// Particles marked with drop_at_sort leave at the sort; the others keep
+// their values and order. Marks whose recorded cells were forgotten throw.
+TEST(ParticleStore, DropAtSortRemovesTheMarkedOnly) {
+  Fixture f;
+  f.fill(3000);
+  f.store.sort_by_cell(f.idx);
+  const ParticleStore& view = f.store;
+  std::map<std::uint64_t, Values> keep = by_id(f.store);
+  const auto was = slots(f.store);
+  std::uint32_t* cell = f.store.cell_buffer();
+  std::size_t dropped = 0;
+  for (std::size_t i = 0; i < view.size(); ++i) {
+    cell[i] = f.idx.cell_of(view.x(0)[i], view.x(1)[i], view.x(2)[i]);
+    if (i % 7 == 2) {
+      f.store.drop_at_sort(i);
+      keep.erase(view.id()[i]);
+      ++dropped;
+    }
+  }
+  f.store.record_cells();
+  f.store.sort_by_cell(f.idx);
+  EXPECT_EQ(f.store.size(), 3000 - dropped);
+  EXPECT_TRUE(sorted_by_cell(f.store, f.idx));
+  EXPECT_TRUE(stable(was, f.store));
+  EXPECT_TRUE(same_particles(keep, f.store));
+
+  f.store.drop_at_sort(0);
+  f.store.record_cells();
+  (void)f.store.x(0);  // positions taken for writing: the recorded cells are forgotten
+  EXPECT_THROW(f.store.sort_by_cell(f.idx), fluctus::Error);
+}
+
 // cell_id_order on ids above 2^32 (whose low words alone would order them
 // wrongly), in cells of up to 8, 16, 32 and more than 32 particles.
 TEST(ParticleStore, CellIdOrderWithWideIds) {
@@ -342,11 +375,11 @@ TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
   EXPECT_EQ(static_cast<const void*>(f.store.id()), before[6]);
   EXPECT_EQ(static_cast<const void*>(f.store.species()), before[7]);
   EXPECT_EQ(ParticleStore::kBytesPerSlot, 61u);
-  // 61 B per slot + 4 B offsets (61 of them) for 60 cells, capacity == size,
-  // the window of an unchanged order (the smallest reach, 64 slots: two
-  // 32-bit words each) and the pool's first 64 entries (64 B each, and a
-  // 32-bit free-list word each).
-  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 61 + 2 * 4.0 * 64 + 64 * (64.0 + 4.0)) / 3000.0, 1e-12);
+  // 61 B per slot + 4 B offsets (62 of them: the cells' starts, the end,
+  // the end of the dropped) for 60 cells, capacity == size, the window of an
+  // unchanged order (the smallest reach, 64 slots: two 32-bit words each) and
+  // the pool's first 64 entries (64 B each, and a 32-bit free-list word each).
+  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 62 + 2 * 4.0 * 64 + 64 * (64.0 + 4.0)) / 3000.0, 1e-12);
   f.store.remove(0);
   EXPECT_EQ(f.store.size(), 2999u);
   EXPECT_FALSE(f.store.sorted());
