@@ -77,6 +77,7 @@ class ParticleStore {
   void resize(std::size_t n);
   void clear() {
     size_ = 0;
+    drops_ = 0;
     sorted_ = false;
     cells_recorded_ = false;
   }

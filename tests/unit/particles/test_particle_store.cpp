@@ -328,6 +328,12 @@ TEST(ParticleStore, DropAtSortRemovesTheMarkedOnly) {
   f.store.record_cells();
   (void)f.store.x(0);  // positions taken for writing: the recorded cells are forgotten
   EXPECT_THROW(f.store.sort_by_cell(f.idx), fluctus::Error);
+  // clear() forgets the marks with the particles.
+  f.store.drop_at_sort(0);
+  f.store.clear();
+  f.fill(100);
+  EXPECT_NO_THROW(f.store.sort_by_cell(f.idx));
+  EXPECT_EQ(f.store.size(), 100u);
 }
 
 // cell_id_order on ids above 2^32 (whose low words alone would order them
