@@ -27,6 +27,21 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
   const std::size_t nranks = static_cast<std::size_t>(dom.size());
   MigrationStats stats;
 
+  // Block-relative global cell indices of a position; true (and its local
+  // cell) if this rank owns it. Unsigned compares fold the < 0 tests in.
+  const auto local_cell = [&](double x, double y, double z, std::int64_t& gi, std::int64_t& gj,
+                              std::int64_t& gk, std::uint32_t& local) {
+    gi = global_.index(x, 0) - lo0;
+    gj = global_.index(y, 1) - lo1;
+    gk = global_.index(z, 2) - lo2;
+    if (static_cast<std::uint64_t>(gi) >= static_cast<std::uint64_t>(n0) ||
+        static_cast<std::uint64_t>(gj) >= static_cast<std::uint64_t>(n1) ||
+        static_cast<std::uint64_t>(gk) >= static_cast<std::uint64_t>(n2))
+      return false;
+    local = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
+    return true;
+  };
+
   // 1. Every particle's global cell: a local cell for the stayers (into the
   // cell buffer), a destination for the others.
   std::size_t n = store.size();
@@ -38,19 +53,11 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
     const double* pz = std::as_const(store).x(2);
     std::uint32_t* cell = store.cell_buffer();
     for (std::size_t i = 0; i < n; ++i) {
-      const std::int64_t gi = global_.index(px[i], 0) - lo0;
-      const std::int64_t gj = global_.index(py[i], 1) - lo1;
-      const std::int64_t gk = global_.index(pz[i], 2) - lo2;
-      // Unsigned compares fold the < 0 tests in.
-      if (static_cast<std::uint64_t>(gi) < static_cast<std::uint64_t>(n0) &&
-          static_cast<std::uint64_t>(gj) < static_cast<std::uint64_t>(n1) &&
-          static_cast<std::uint64_t>(gk) < static_cast<std::uint64_t>(n2)) [[likely]] {
-        cell[i] = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
-      } else {
-        cell[i] = store.sorted_cell_of_slot(i);  // where this gap lies in the cell order
-        leaving_.push_back(static_cast<std::uint32_t>(i));
-        dest_.push_back(dom.owner(gi + lo0, gj + lo1, gk + lo2));
-      }
+      std::int64_t gi, gj, gk;
+      if (local_cell(px[i], py[i], pz[i], gi, gj, gk, cell[i])) [[likely]] continue;
+      cell[i] = store.sorted_cell_of_slot(i);  // where this gap lies in the cell order
+      leaving_.push_back(static_cast<std::uint32_t>(i));
+      dest_.push_back(dom.owner(gi + lo0, gj + lo1, gk + lo2));
     }
   }
   if (nranks == 1 && !leaving_.empty())
@@ -111,13 +118,10 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
   arrival_order_.resize(na);
   for (std::size_t m = 0; m < na; ++m) {
     const Record& r = recv_[m];
-    const std::int64_t gi = global_.index(r.x[0], 0) - lo0;
-    const std::int64_t gj = global_.index(r.x[1], 1) - lo1;
-    const std::int64_t gk = global_.index(r.x[2], 2) - lo2;
-    if (gi < 0 || gi >= n0 || gj < 0 || gj >= n1 || gk < 0 || gk >= n2)
+    std::int64_t gi, gj, gk;
+    if (!local_cell(r.x[0], r.x[1], r.x[2], gi, gj, gk, arrival_cell_[m]))
       throw Error(ErrorKind::kRuntime, "particle id " + std::to_string(r.id),
                   "Migrator: received a particle this rank does not own");
-    arrival_cell_[m] = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
     arrival_order_[m] = static_cast<std::uint32_t>(m);
   }
   std::sort(arrival_order_.begin(), arrival_order_.end(), [this](std::uint32_t a, std::uint32_t b) {

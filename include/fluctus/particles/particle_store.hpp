@@ -183,7 +183,8 @@ class ParticleStore {
   Array<std::uint8_t> species_;
   Array<std::uint32_t> key_;      // sort: the cell of every particle, then its destination slot
   Array<std::uint32_t> offsets_;  // num_cells + 2: the cells' starts, the end, the end of the dropped
-  // The sort's scratch: the counters of the upper half's slots (num_cells + 1),
+  // The sort's scratch: the counters of the upper half's slots (num_cells + 2,
+  // with the drop bucket's),
   // then the window: a particle waiting for slot u (at most reach ahead) is
   // pool_[scratch_[reach + u mod reach]], found by scratch_[u mod reach] == u.
   std::vector<std::uint32_t> scratch_;
