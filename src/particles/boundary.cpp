@@ -2,7 +2,9 @@
 /// \brief Streaming and face boundaries: periodic, specular, diffuse thermal walls.
 #include "fluctus/particles/boundary.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -175,7 +177,8 @@ bool trace(ParticleStore& s, std::size_t i, const double* x0, const double* x_ta
 }
 
 // The ballistic move of particles [0, m) of a chunk: x += v dt, whether the
-// particle left the box (out[j] = 1) and its cell for the sort (the same
+// particle left the box (bit 0 of out[j]) or the owned block of cells (bit 1),
+// and its cell in the block for the sort (for the whole grid, the same
 // value CellIndexer::cell_of gives: the clamp to [0, n_d − 1] is applied to
 // the scaled coordinate before truncating, which commutes with it). Cloned
 // per ISA and, without FMA contraction (-ffp-contract=off for this file),
@@ -191,11 +194,13 @@ struct Chunk {
   std::uint8_t* __restrict out;
 };
 
-__attribute__((target_clones("avx512f", "avx2", "default"))) void ballistic(const Chunk& k, std::size_t m,
-                                                                             double dt, const BoxBounds& b,
-                                                                             const std::array<double, 3>& inv_dx,
-                                                                             const std::array<double, 3>& top,
-                                                                             std::uint32_t nx, std::uint32_t ny) {
+// kBlock: the block is part of the grid (one rank of several), so its test is needed.
+template <bool kBlock>
+[[gnu::always_inline]] inline void ballistic_body(const Chunk& k, std::size_t m, double dt, const BoxBounds& b,
+                                                   const std::array<double, 3>& inv_dx,
+                                                   const std::array<double, 3>& top,
+                                                   const std::array<std::uint32_t, 3>& blo,
+                                                   const std::array<std::uint32_t, 3>& bn) {
   const double lo0 = b.lo[0], lo1 = b.lo[1], lo2 = b.lo[2], hi0 = b.hi[0], hi1 = b.hi[1], hi2 = b.hi[2];
   const double s0 = inv_dx[0], s1 = inv_dx[1], s2 = inv_dx[2], t0 = top[0], t1 = top[1], t2 = top[2];
   double* __restrict px = k.x;
@@ -206,6 +211,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void ballistic(cons
   const double* __restrict qz = k.vz;
   std::uint32_t* __restrict cell = k.cell;
   std::uint8_t* __restrict out = k.out;
+  const std::uint32_t b0 = blo[0], b1 = blo[1], b2 = blo[2], n0 = bn[0], n1 = bn[1], n2 = bn[2];
 #pragma omp simd
   for (std::size_t j = 0; j < m; ++j) {
     const double x = px[j] + qx[j] * dt;
@@ -214,7 +220,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void ballistic(cons
     px[j] = x;
     py[j] = y;
     pz[j] = z;
-    out[j] = static_cast<std::uint8_t>((x < lo0) | (x >= hi0) | (y < lo1) | (y >= hi1) | (z < lo2) | (z >= hi2));
+    const bool left_box = (x < lo0) | (x >= hi0) | (y < lo1) | (y >= hi1) | (z < lo2) | (z >= hi2);
     double a = (x - lo0) * s0, c = (y - lo1) * s1, e = (z - lo2) * s2;
     a = a > 0.0 ? a : 0.0;
     c = c > 0.0 ? c : 0.0;
@@ -222,21 +228,46 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void ballistic(cons
     a = a < t0 ? a : t0;
     c = c < t1 ? c : t1;
     e = e < t2 ? e : t2;
-    const auto i = static_cast<std::uint32_t>(static_cast<std::int32_t>(a));
-    const auto jj = static_cast<std::uint32_t>(static_cast<std::int32_t>(c));
-    const auto kk = static_cast<std::uint32_t>(static_cast<std::int32_t>(e));
-    cell[j] = (kk * ny + jj) * nx + i;
+    auto i = static_cast<std::uint32_t>(static_cast<std::int32_t>(a));
+    auto jj = static_cast<std::uint32_t>(static_cast<std::int32_t>(c));
+    auto kk = static_cast<std::uint32_t>(static_cast<std::int32_t>(e));
+    if constexpr (kBlock) {
+      // Indices in the owned block; below it they wrap to large values.
+      i -= b0;
+      jj -= b1;
+      kk -= b2;
+      const bool left_block = (i >= n0) | (jj >= n1) | (kk >= n2);
+      out[j] = static_cast<std::uint8_t>(static_cast<unsigned>(left_box) | (static_cast<unsigned>(left_block) << 1));
+    } else {
+      out[j] = static_cast<std::uint8_t>(left_box);
+    }
+    cell[j] = (kk * n1 + jj) * n0 + i;
   }
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default"))) void ballistic(
+    const Chunk& k, std::size_t m, double dt, const BoxBounds& b, const std::array<double, 3>& inv_dx,
+    const std::array<double, 3>& top, const std::array<std::uint32_t, 3>& blo, const std::array<std::uint32_t, 3>& bn) {
+  ballistic_body<false>(k, m, dt, b, inv_dx, top, blo, bn);
+}
+__attribute__((target_clones("avx512f", "avx2", "default"))) void ballistic_block(
+    const Chunk& k, std::size_t m, double dt, const BoxBounds& b, const std::array<double, 3>& inv_dx,
+    const std::array<double, 3>& top, const std::array<std::uint32_t, 3>& blo, const std::array<std::uint32_t, 3>& bn) {
+  ballistic_body<true>(k, m, dt, b, inv_dx, top, blo, bn);
 }
 
 // Removal list of one streaming pass, kept between calls so that a run with
 // open faces allocates nothing per step once it is large enough.
 thread_local std::vector<std::size_t> t_removed;
 
+// The cell-buffer value of a particle that left the owned block (the
+// Migrator overwrites it; a block has fewer than 2^32 - 1 cells).
+constexpr std::uint32_t kLeaverCell = std::numeric_limits<std::uint32_t>::max();
+
 template <bool kTally>
 StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const DomainBoundaries& bc,
                         double dt, double mass, const core::Rng& rng, std::uint32_t step,
-                        FaceTally* tally) {
+                        FaceTally* tally, const OwnedCells* owned) {
   const BoxBounds b = bounds_of(cells);
   StreamStats stats;
   const std::size_t n = store.size();
@@ -248,9 +279,32 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
   const double* __restrict qz = store.v(2);
   // One pass: ballistic move, the rare re-trace of a particle that left the
   // box, and the particle's new cell for the sort (saving it a second read of
-  // the positions).
+  // the positions); on one rank of several, the cell in the rank's block and
+  // the list of the particles that left it (saving the Migrator that read).
   const CellIndexer indexer(cells);
   std::uint32_t* __restrict cell = store.cell_buffer();
+  std::array<std::uint32_t, 3> blo{}, bn{};
+  for (std::size_t d = 0; d < 3; ++d) {
+    blo[d] = owned != nullptr ? static_cast<std::uint32_t>(owned->block.lo[d]) : 0u;
+    bn[d] = owned != nullptr ? static_cast<std::uint32_t>(owned->block.n[d])
+                             : static_cast<std::uint32_t>(cells.cells(static_cast<int>(d)));
+  }
+  std::vector<std::uint32_t>* leavers = owned != nullptr ? owned->leavers : nullptr;
+  if (owned != nullptr && leavers == nullptr)
+    throw Error("particles::stream: OwnedCells without a list for the leavers");
+  if (leavers != nullptr) leavers->clear();
+  // The cell of particle i in the block, from its position (after a trace).
+  const auto place = [&](std::size_t i) {
+    const auto ci = static_cast<std::uint32_t>(indexer.index(px[i], 0)) - blo[0];
+    const auto cj = static_cast<std::uint32_t>(indexer.index(py[i], 1)) - blo[1];
+    const auto ck = static_cast<std::uint32_t>(indexer.index(pz[i], 2)) - blo[2];
+    if (ci < bn[0] && cj < bn[1] && ck < bn[2]) {
+      cell[i] = (ck * bn[1] + cj) * bn[0] + ci;
+    } else {
+      cell[i] = kLeaverCell;  // (only with a block: the whole grid holds every clamped index)
+      leavers->push_back(static_cast<std::uint32_t>(i));
+    }
+  };
   t_removed.clear();
   if constexpr (!kTally) {
     // Vectorised in chunks; the few particles that left the box are then
@@ -266,19 +320,25 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
     std::uint8_t out[kChunk];
     for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
       const std::size_t m = std::min(kChunk, n - i0);
-      ballistic({px + i0, py + i0, pz + i0, qx + i0, qy + i0, qz + i0, cell + i0, out}, m, dt, b, inv_dx, top,
-                static_cast<std::uint32_t>(cells.cells(0)), static_cast<std::uint32_t>(cells.cells(1)));
+      const Chunk k{px + i0, py + i0, pz + i0, qx + i0, qy + i0, qz + i0, cell + i0, out};
+      if (owned != nullptr) {
+        ballistic_block(k, m, dt, b, inv_dx, top, blo, bn);
+      } else {
+        ballistic(k, m, dt, b, inv_dx, top, blo, bn);
+      }
       for (std::size_t j = 0; j < m; ++j) {
         if (out[j] == 0) [[likely]]
           continue;
         const std::size_t i = i0 + j;
-        const double xb[3] = {px[i] - qx[i] * dt, py[i] - qy[i] * dt, pz[i] - qz[i] * dt};
-        if (trace(store, i, xb, xb, b, bc, dt, mass, rng, step, stats, nullptr)) {
-          t_removed.push_back(i);
-          cell[i] = 0;
-          continue;
+        if ((out[j] & 1) != 0) {
+          const double xb[3] = {px[i] - qx[i] * dt, py[i] - qy[i] * dt, pz[i] - qz[i] * dt};
+          if (trace(store, i, xb, xb, b, bc, dt, mass, rng, step, stats, nullptr)) {
+            t_removed.push_back(i);
+            cell[i] = 0;
+            continue;
+          }
         }
-        cell[i] = indexer.cell_of(px[i], py[i], pz[i]);
+        place(i);
       }
     }
   } else {
@@ -301,15 +361,14 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
           cell[i] = 0;
           continue;
         }
-        cell[i] = indexer.cell_of(px[i], py[i], pz[i]);
       } else {
         if constexpr (kTally) {
           const double x1[3] = {x, y, z};
           const double v[3] = {qx[i], qy[i], qz[i]};
           tally->record_flight(x0, x1, v);
         }
-        cell[i] = indexer.cell_of(x, y, z);
       }
+      place(i);
     }
   }
   // Remove from the highest index down: the particle moved into a freed slot
@@ -318,6 +377,13 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
     const std::size_t last = store.size() - 1;
     cell[*it] = cell[last];
     store.remove(*it);
+  }
+  if (leavers != nullptr && !t_removed.empty() && !leavers->empty()) {
+    // The removals moved particles into other slots: list the leavers again
+    // (by their mark; open faces on one rank of several only).
+    leavers->clear();
+    for (std::size_t i = 0; i < store.size(); ++i)
+      if (cell[i] == kLeaverCell) leavers->push_back(static_cast<std::uint32_t>(i));
   }
   stats.removed = t_removed.size();
   store.invalidate_sort();
@@ -329,15 +395,24 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
 
 StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBoundaries& bc,
                    double dt, double mass, const core::Rng& rng, std::uint32_t step) {
-  return stream_impl<false>(store, cells, bc, dt, mass, rng, step, nullptr);
+  return stream_impl<false>(store, cells, bc, dt, mass, rng, step, nullptr, nullptr);
 }
 
 StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBoundaries& bc,
                    double dt, double mass, const core::Rng& rng, std::uint32_t step,
-                   FaceTally* tally) {
-  if (tally == nullptr) return stream_impl<false>(store, cells, bc, dt, mass, rng, step, nullptr);
+                   FaceTally* tally, const OwnedCells* owned) {
+  if (owned != nullptr) {
+    for (int d = 0; d < 3; ++d) {
+      const auto u = static_cast<std::size_t>(d);
+      if (owned->block.lo[u] < 0 || owned->block.n[u] < 1 || owned->block.lo[u] + owned->block.n[u] > cells.cells(d))
+        throw Error("particles::stream: the owned block is not a block of the grid's cells");
+    }
+    if (owned->block.count() >= static_cast<std::int64_t>(kLeaverCell))
+      throw Error(ErrorKind::kConfig, "particles", "more than 2^32 - 2 particle cells on one rank");
+  }
+  if (tally == nullptr) return stream_impl<false>(store, cells, bc, dt, mass, rng, step, nullptr, owned);
   check_tally(tally, bounds_of(cells));
-  return stream_impl<true>(store, cells, bc, dt, mass, rng, step, tally);
+  return stream_impl<true>(store, cells, bc, dt, mass, rng, step, tally, owned);
 }
 
 StreamStats stream_partial(ParticleStore& store, std::size_t first, const double* times,

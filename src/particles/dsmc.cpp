@@ -69,19 +69,30 @@ Dsmc::Dsmc(const ParticleDomain& domain, const DomainBoundaries& bc, const DsmcP
 
 StreamStats Dsmc::stream(double dt) {
   // The whole box's faces: a rank's block faces inside the domain are not
-  // boundaries, its particles just leave for their new owner in sort().
-  return particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_,
-                           static_cast<std::uint32_t>(step_), tally_);
+  // boundaries, its particles just leave for their new owner in sort(). On
+  // one rank of several the stream records the cells in the rank's block and
+  // lists the particles that left it.
+  const auto step = static_cast<std::uint32_t>(step_);
+  if (domain_ && domain_->size() > 1) {
+    const OwnedCells owned{domain_->local_box(), &leavers_};
+    const StreamStats s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
+    leavers_listed_ = true;
+    return s;
+  }
+  return particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_);
 }
 
 void Dsmc::sort() {
-  // One rank: the streaming pass recorded global = local cells; otherwise the
-  // migration records the local cells (found on the global grid).
+  // One rank: the streaming pass recorded global = local cells. Otherwise the
+  // migration records the local cells (found on the global grid), given the
+  // stream's list of leavers if nothing moved a particle since.
   if (migrator_ && (domain_->size() > 1 || !store_.cells_recorded())) {
-    const MigrationStats m = migrator_->migrate(store_);
+    const MigrationStats m = leavers_listed_ && store_.cells_recorded() ? migrator_->migrate(store_, leavers_)
+                                                                        : migrator_->migrate(store_);
     migrated_.sent += m.sent;
     migrated_.received += m.received;
   }
+  leavers_listed_ = false;
   store_.sort_by_cell(indexer_);
 }
 

@@ -19,47 +19,71 @@ Migrator::Migrator(const ParticleDomain& domain)
       send_offset_(static_cast<std::size_t>(domain.size()) + 1, 0),
       recv_offset_(static_cast<std::size_t>(domain.size()) + 1, 0) {}
 
+bool Migrator::local_cell(double x, double y, double z, std::int64_t& gi, std::int64_t& gj, std::int64_t& gk,
+                          std::uint32_t& local) const {
+  // Block-relative global cell indices; unsigned compares fold the < 0 tests in.
+  const core::Box& box = domain_->local_box();
+  gi = global_.index(x, 0) - box.lo[0];
+  gj = global_.index(y, 1) - box.lo[1];
+  gk = global_.index(z, 2) - box.lo[2];
+  if (static_cast<std::uint64_t>(gi) >= static_cast<std::uint64_t>(box.n[0]) ||
+      static_cast<std::uint64_t>(gj) >= static_cast<std::uint64_t>(box.n[1]) ||
+      static_cast<std::uint64_t>(gk) >= static_cast<std::uint64_t>(box.n[2]))
+    return false;
+  local = static_cast<std::uint32_t>((gk * box.n[1] + gj) * box.n[0] + gi);
+  return true;
+}
+
 MigrationStats Migrator::migrate(ParticleStore& store) {
-  const ParticleDomain& dom = *domain_;
-  const core::Box& box = dom.local_box();
-  const std::int64_t lo0 = box.lo[0], lo1 = box.lo[1], lo2 = box.lo[2];
-  const std::int64_t n0 = box.n[0], n1 = box.n[1], n2 = box.n[2];
-  const std::size_t nranks = static_cast<std::size_t>(dom.size());
-  MigrationStats stats;
-
-  // Block-relative global cell indices of a position; true (and its local
-  // cell) if this rank owns it. Unsigned compares fold the < 0 tests in.
-  const auto local_cell = [&](double x, double y, double z, std::int64_t& gi, std::int64_t& gj,
-                              std::int64_t& gk, std::uint32_t& local) {
-    gi = global_.index(x, 0) - lo0;
-    gj = global_.index(y, 1) - lo1;
-    gk = global_.index(z, 2) - lo2;
-    if (static_cast<std::uint64_t>(gi) >= static_cast<std::uint64_t>(n0) ||
-        static_cast<std::uint64_t>(gj) >= static_cast<std::uint64_t>(n1) ||
-        static_cast<std::uint64_t>(gk) >= static_cast<std::uint64_t>(n2))
-      return false;
-    local = static_cast<std::uint32_t>((gk * n1 + gj) * n0 + gi);
-    return true;
-  };
-
   // 1. Every particle's global cell: a local cell for the stayers (into the
   // cell buffer), a destination for the others.
-  std::size_t n = store.size();
+  const core::Box& box = domain_->local_box();
+  const std::size_t n = store.size();
   leaving_.clear();
   dest_.clear();
-  {
-    const double* px = std::as_const(store).x(0);
-    const double* py = std::as_const(store).x(1);
-    const double* pz = std::as_const(store).x(2);
-    std::uint32_t* cell = store.cell_buffer();
-    for (std::size_t i = 0; i < n; ++i) {
-      std::int64_t gi, gj, gk;
-      if (local_cell(px[i], py[i], pz[i], gi, gj, gk, cell[i])) [[likely]] continue;
-      cell[i] = store.sorted_cell_of_slot(i);  // where this gap lies in the cell order
-      leaving_.push_back(static_cast<std::uint32_t>(i));
-      dest_.push_back(dom.owner(gi + lo0, gj + lo1, gk + lo2));
-    }
+  const double* px = std::as_const(store).x(0);
+  const double* py = std::as_const(store).x(1);
+  const double* pz = std::as_const(store).x(2);
+  std::uint32_t* cell = store.cell_buffer();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int64_t gi, gj, gk;
+    if (local_cell(px[i], py[i], pz[i], gi, gj, gk, cell[i])) [[likely]] continue;
+    cell[i] = store.sorted_cell_of_slot(i);  // where this gap lies in the cell order
+    leaving_.push_back(static_cast<std::uint32_t>(i));
+    dest_.push_back(domain_->owner(gi + box.lo[0], gj + box.lo[1], gk + box.lo[2]));
   }
+  return exchange(store);
+}
+
+MigrationStats Migrator::migrate(ParticleStore& store, const std::vector<std::uint32_t>& leavers) {
+  if (!store.cells_recorded())
+    throw Error("Migrator::migrate: the leavers' list needs the local cells recorded by the stream");
+  // 1. Only the leavers: their destinations, and their gaps' places.
+  const core::Box& box = domain_->local_box();
+  const std::size_t n = store.size();
+  leaving_.clear();
+  dest_.clear();
+  const double* px = std::as_const(store).x(0);
+  const double* py = std::as_const(store).x(1);
+  const double* pz = std::as_const(store).x(2);
+  std::uint32_t* cell = store.cell_buffer();
+  for (const std::uint32_t i : leavers) {
+    std::int64_t gi, gj, gk;
+    std::uint32_t local = 0;
+    if (i >= n || local_cell(px[i], py[i], pz[i], gi, gj, gk, local))
+      throw Error("Migrator::migrate: a listed leaver is not a particle outside this rank's block");
+    cell[i] = store.sorted_cell_of_slot(i);
+    leaving_.push_back(i);
+    dest_.push_back(domain_->owner(gi + box.lo[0], gj + box.lo[1], gk + box.lo[2]));
+  }
+  return exchange(store);
+}
+
+MigrationStats Migrator::exchange(ParticleStore& store) {
+  const ParticleDomain& dom = *domain_;
+  const std::size_t nranks = static_cast<std::size_t>(dom.size());
+  const std::size_t n = store.size();
+  MigrationStats stats;
   if (nranks == 1 && !leaving_.empty())
     throw Error("Migrator: a particle lies outside the one-rank domain (not streamed into the box?)");
 
@@ -138,7 +162,7 @@ MigrationStats Migrator::migrate(ParticleStore& store) {
   // window, which the sort then widens.
   constexpr std::uint32_t kAppend = std::numeric_limits<std::uint32_t>::max();
   std::uint32_t* cell = store.cell_buffer();
-  const auto row = static_cast<std::uint32_t>(n0);
+  const auto row = static_cast<std::uint32_t>(dom.local_box().n[0]);
   arrival_slot_.assign(na, kAppend);
   spare_.clear();  // the leavers' slots no arrival took
   std::size_t appended = 0;

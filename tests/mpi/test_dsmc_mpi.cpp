@@ -157,6 +157,15 @@ TEST(DsmcMpi, PeriodicBoxBitwiseOnAnyRankCount) {
 
 TEST(DsmcMpi, DiffuseWallsBitwiseOnAnyRankCount) { expect_identical(walls_in_y(), "diffuse walls in y"); }
 
+// Open faces in x: the particles that reach them are removed by the stream
+// (the last particle moving into the slot) on the ranks that also list leavers.
+TEST(DsmcMpi, OpenFacesBitwiseOnAnyRankCount) {
+  DomainBoundaries bc = DomainBoundaries::all(FaceBoundary::periodic());
+  bc.face[0][0] = FaceBoundary::open();
+  bc.face[0][1] = FaceBoundary::open();
+  expect_identical(bc, "open faces in x");
+}
+
 TEST(DsmcMpi, ComparisonCanFail) {
   // One step fewer: the states differ (the check above is not vacuous).
   int rank = 0;

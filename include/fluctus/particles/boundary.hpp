@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "fluctus/core/grid.hpp"
 #include "fluctus/core/rng.hpp"
@@ -74,14 +75,25 @@ struct StreamStats {
 StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBoundaries& bc,
                    double dt, double mass, const core::Rng& rng, std::uint32_t step);
 
+/// \brief The block of the streaming grid's cells that this rank owns, for a
+/// stream on one rank of several (Dsmc on a ParticleDomain): the recorded
+/// cells are then the block's own (x fastest within it), and the slots of the
+/// particles that streamed out of it are listed, ascending, for
+/// Migrator::migrate (which then need not look at the others).
+struct OwnedCells {
+  core::Box block;                                ///< in the grid's cell indices
+  std::vector<std::uint32_t>* leavers = nullptr;  ///< cleared, then filled
+};
+
 /// \brief As stream(), and counts every crossing of the faces `tally` selects
 /// (FaceTally; nullptr: none), a removed particle's outward crossing
 /// included; the particles move exactly as without a tally. The moved
 /// particles' cells stay recorded for the sort. The tally grid must cover the
-/// box of `cells` (Error otherwise).
+/// box of `cells` (Error otherwise). With `owned`, the cells are recorded
+/// in its block and the particles outside it listed (OwnedCells).
 StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBoundaries& bc,
                    double dt, double mass, const core::Rng& rng, std::uint32_t step,
-                   FaceTally* tally);
+                   FaceTally* tally, const OwnedCells* owned = nullptr);
 
 /// \brief Streams particles first .. size() − 1, particle first + k for its own
 /// time `times[k]` (time units), with the boundaries, wall random numbers and

@@ -112,6 +112,11 @@ class Dsmc {
   FaceTally* tally_ = nullptr;
   CollisionStats total_;
   MigrationStats migrated_;
+  // On one rank of several: the particles the last stream() moved out of the
+  // rank's block (valid until the next sort(), and only while the store's
+  // cells stay recorded).
+  std::vector<std::uint32_t> leavers_;
+  bool leavers_listed_ = false;
 };
 
 }  // namespace fluctus::particles

@@ -41,8 +41,19 @@ class Migrator {
   /// \brief Collective over the domain's communicator. Positions must lie in
   /// the global box (streaming keeps them there).
   MigrationStats migrate(ParticleStore& store);
+  /// \brief As migrate(store), when the stream recorded every particle's local
+  /// cell and listed those outside the block (OwnedCells): only the listed
+  /// particles are looked at (Error if the cells are not recorded or a listed
+  /// particle lies inside the block).
+  MigrationStats migrate(ParticleStore& store, const std::vector<std::uint32_t>& leavers);
 
  private:
+  // True (and the local cell) if this rank owns the position; gi, gj, gk are
+  // its global cell indices relative to the block.
+  bool local_cell(double x, double y, double z, std::int64_t& gi, std::int64_t& gj, std::int64_t& gk,
+                  std::uint32_t& local) const;
+  // Steps 2-5, after leaving_ and dest_ are set: exchange, place the arrivals.
+  MigrationStats exchange(ParticleStore& store);
   struct Record {
     double x[3];
     double v[3];
