@@ -194,7 +194,6 @@ MigrationStats Migrator::exchange(ParticleStore& store) {
     cell = store.cell_buffer();
     double* x[3] = {store.x(0), store.x(1), store.x(2)};
     double* v[3] = {store.v(0), store.v(1), store.v(2)};
-    std::uint64_t* id = store.id();
     std::uint8_t* sp = store.species();
     std::size_t next = n;
     for (std::size_t k = 0; k < na; ++k) {
@@ -205,7 +204,7 @@ MigrationStats Migrator::exchange(ParticleStore& store) {
         x[d][i] = r.x[d];
         v[d][i] = r.v[d];
       }
-      id[i] = r.id;
+      store.set_id(i, r.id);  // (through id() the next sort would check every id again)
       sp[i] = static_cast<std::uint8_t>(r.species);
       cell[i] = arrival_cell_[m];
     }

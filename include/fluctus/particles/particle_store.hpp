@@ -104,6 +104,12 @@ class ParticleStore {
     return id_.data();
   }
   [[nodiscard]] const std::uint64_t* id() const { return id_.data(); }
+  /// \brief Sets the id of particle i and keeps what the store knows of the
+  /// ids' range (no new check by the next sort, unlike a write through id()).
+  void set_id(std::size_t i, std::uint64_t id) {
+    id_[i] = id;
+    ids_below_2_32_ = ids_below_2_32_ && (id >> 32) == 0;
+  }
   [[nodiscard]] std::uint8_t* species() { return species_.data(); }
   [[nodiscard]] const std::uint8_t* species() const { return species_.data(); }
 

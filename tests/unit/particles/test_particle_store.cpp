@@ -362,6 +362,14 @@ TEST(ParticleStore, CellIdOrderWithWideIds) {
                 (std::uint64_t{1} << 32) + k);
   f.store.sort_by_cell(f.idx);
   EXPECT_TRUE(sorted_by_cell(f.store, f.idx)) << "wide ids added after a sort of narrow ones";
+  // ... and one set by set_id (how the Migrator writes its arrivals).
+  Fixture g;
+  g.fill(400);
+  g.store.sort_by_cell(g.idx);
+  ASSERT_TRUE(sorted_by_cell(g.store, g.idx));
+  for (std::size_t i = 0; i < 400; i += 7) g.store.set_id(i, (std::uint64_t{1} << 32) + i);
+  g.store.sort_by_cell(g.idx);
+  EXPECT_TRUE(sorted_by_cell(g.store, g.idx)) << "wide ids set after a sort of narrow ones";
 }
 
 TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
