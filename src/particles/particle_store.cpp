@@ -120,7 +120,7 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   // window's storage, which the permutation only needs later): consecutive
   // particles mostly share a cell, and one set would chain every increment
   // through a store and a reload.
-  if (scratch_.size() < num_cells_ + 2) scratch_.resize(num_cells_ + 2);
+  fit_scratch(num_cells_ + 2);
   std::uint32_t* __restrict upper = scratch_.data();
   const std::size_t half = n / 2, lo_end = n - half;  // lower half [0, lo_end), upper [lo_end, n)
   // 1. Cell of every particle (unless the streaming loop recorded them) and
@@ -246,10 +246,13 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     return;
   }
   constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-  if (scratch_.size() < 2 * reach) scratch_.resize(2 * reach);
-  std::uint32_t* __restrict wto = scratch_.data();
-  std::uint32_t* __restrict wat = scratch_.data() + reach;
-  std::fill_n(wto, reach, kNone);
+  // The window: 1 + the pool entry of the particle waiting for slot u at
+  // wat[u mod reach], 0 if none. An entry is cleared when taken, and waiting
+  // slots lie in [t, t + reach), so a nonzero wat[t mod reach] is slot t's.
+  // (The counters above are no longer needed: the scratch may be refitted.)
+  fit_scratch(std::max(num_cells_ + 2, reach));
+  std::uint32_t* __restrict wat = scratch_.data();
+  std::fill_n(wat, reach, 0u);
   const std::size_t mask = reach - 1;
   // The pool by raw pointers (entries [0, used) handed out, the free ones
   // stacked in fre[0, free_top)), grown only on the rare step that needs more.
@@ -272,8 +275,9 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
     const std::uint8_t esp = col.sp[t];
     const std::uint32_t u = key[t];
     const std::size_t w = t & mask;
-    if (wto[w] == t) {
-      const std::uint32_t p = wat[w];
+    if (wat[w] != 0) {
+      const std::uint32_t p = wat[w] - 1;
+      wat[w] = 0;
       put(t, pool[p]);
       fre[free_top++] = p;
     } else if (next_far == t) [[unlikely]] {
@@ -306,8 +310,7 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
         }
         p = static_cast<std::uint32_t>(used++);
       }
-      wto[u & mask] = u;
-      wat[u & mask] = p;
+      wat[u & mask] = p + 1;
       Slot& q = pool[p];
       q.x[0] = ex;
       q.x[1] = ey;
@@ -330,6 +333,12 @@ void ParticleStore::sort_by_cell(const CellIndexer& indexer) {
   }
 
   if (!far_.empty()) throw Error("ParticleStore::sort_by_cell: internal error, a particle found no slot");
+  // The pool, like the scratch, is given back when a quarter of it would have done.
+  const std::size_t want = std::max<std::size_t>(64, used);
+  if (pool_.capacity() > 4 * want) {
+    std::vector<Slot>(want).swap(pool_);
+    std::vector<std::uint32_t>(want).swap(free_);
+  }
   size_ = kept;  // the dropped particles went to the slots past the last cell
   sorted_ = true;
 }
@@ -419,6 +428,21 @@ void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   for (std::uint32_t k = 0; k < n; ++k) order[k] = b + k;
   const std::uint64_t* all = id_.data();
   std::sort(order, order + n, [all](std::uint32_t p, std::uint32_t q) { return all[p] < all[q]; });
+}
+
+void ParticleStore::fit_scratch(std::size_t need) {
+  // Exactly `need` when it grows (a resize alone would double the capacity),
+  // and given back when a quarter would do: the first sorts of a fresh store,
+  // or a migration of a whole initial state, want a window far wider than a
+  // steady run does, and that high-water mark would stay in the memory.
+  if (scratch_.size() >= need && scratch_.capacity() <= 4 * need) return;
+  if (scratch_.capacity() < need || scratch_.capacity() > 4 * need) {
+    std::vector<std::uint32_t> fresh;
+    fresh.reserve(need);
+    fresh.assign(scratch_.begin(), scratch_.begin() + static_cast<std::ptrdiff_t>(std::min(scratch_.size(), need)));
+    scratch_.swap(fresh);
+  }
+  scratch_.resize(need);
 }
 
 std::uint32_t ParticleStore::sorted_cell_of_slot(std::size_t i) const {

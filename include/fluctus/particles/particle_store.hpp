@@ -178,6 +178,7 @@ class ParticleStore {
     Slot slot;
   };
   void grow(std::size_t n);
+  void fit_scratch(std::size_t need);  // scratch_ of size >= need, capacity <= 4 need
 
   // The per-particle and per-cell arrays, in huge pages once they are large
   // (every pass of a step streams all of them at once).
@@ -192,7 +193,7 @@ class ParticleStore {
   // The sort's scratch: the counters of the upper half's slots (num_cells + 2,
   // with the drop bucket's),
   // then the window: a particle waiting for slot u (at most reach ahead) is
-  // pool_[scratch_[reach + u mod reach]], found by scratch_[u mod reach] == u.
+  // pool_[scratch_[u mod reach] - 1] (0: none waits).
   std::vector<std::uint32_t> scratch_;
   std::vector<Slot> pool_;
   std::vector<std::uint32_t> free_;     // unused pool_ entries

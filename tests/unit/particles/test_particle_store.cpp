@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <set>
 #include <tuple>
@@ -391,12 +392,39 @@ TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
   EXPECT_EQ(ParticleStore::kBytesPerSlot, 61u);
   // 61 B per slot + 4 B offsets (62 of them: the cells' starts, the end,
   // the end of the dropped) for 60 cells, capacity == size, the window of an
-  // unchanged order (the smallest reach, 64 slots: two 32-bit words each) and
-  // the pool's first 64 entries (64 B each, and a 32-bit free-list word each).
-  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 62 + 2 * 4.0 * 64 + 64 * (64.0 + 4.0)) / 3000.0, 1e-12);
+  // unchanged order (the smallest reach, 64 slots: a 32-bit word each, in
+  // the same scratch as the 62 counters, so 64 words) and the pool's first
+  // 64 entries (64 B each, and a 32-bit free-list word each).
+  EXPECT_NEAR(f.store.bytes_per_particle(), 61.0 + (4.0 * 62 + 4.0 * 64 + 64 * (64.0 + 4.0)) / 3000.0, 1e-12);
   f.store.remove(0);
   EXPECT_EQ(f.store.size(), 2999u);
   EXPECT_FALSE(f.store.sorted());
+}
+
+// A window widened for one sort (the particles of the first five cells moved
+// ten cells on, several hundred slots ahead), and the pool of those waiting,
+// are given back by the next sort of a steady order, so that the memory does
+// not keep a start-up high-water mark.
+TEST(ParticleStore, WideWindowIsGivenBack) {
+  Fixture f;
+  f.store.reserve(3000);
+  f.fill(3000);
+  f.store.sort_by_cell(f.idx);
+  f.store.sort_by_cell(f.idx);
+  const double steady = f.store.bytes_per_particle();
+  // Cell 15 of the 5 x 4 x 3 grid is (0, 3, 0): its centre.
+  const std::array<double, 3> centre{f.grid.origin(0) + 0.5 * f.grid.dx(0), f.grid.origin(1) + 3.5 * f.grid.dx(1),
+                                     f.grid.origin(2) + 0.5 * f.grid.dx(2)};
+  for (std::uint32_t p = 0; p < f.store.cell_end(4); ++p)
+    for (int d = 0; d < 3; ++d) f.store.x(d)[p] = centre[static_cast<std::size_t>(d)];
+  f.store.sort_by_cell(f.idx);
+  ASSERT_TRUE(sorted_by_cell(f.store, f.idx));
+  const double wide = f.store.bytes_per_particle();
+  EXPECT_GT(wide, steady + 4.0 * 512 / 3000.0) << "the window did not widen (reach of at least 512 slots)";
+  f.store.sort_by_cell(f.idx);
+  const double after = f.store.bytes_per_particle();
+  std::printf("[store] bytes per particle: steady %.4f, wide window %.4f, next sort %.4f\n", steady, wide, after);
+  EXPECT_NEAR(after, steady, 1e-12) << "the wide window or the pool it needed was kept";
 }
 
 TEST(ParticleStore, CellIndexerClampsTheBoxFaces) {
