@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -156,30 +157,41 @@ class CollisionModelRegistry {
 void register_builtin_collision_models(CollisionModelRegistry& registry);
 
 /// \brief (cos φ, sin φ) of φ = 2π u, u in [0, 1). The octant of u is split
-/// off exactly (8u − ⌊8u⌋ and 1 minus it are exact), so sincos only sees
-/// |ψ| ≤ π/4, where glibc takes its fast path: 2.5× faster than sincos(2πu)
-/// (8.5 against 22 ns here; glibc 2.36 has no sincospi). The rotation by the
-/// octant's quarter turns is exact.
+/// off exactly (8u − ⌊8u⌋ and 1 minus it are exact), leaving ψ in [0, π/4],
+/// and the octant's quarter turns and reflection are applied exactly, by
+/// swapping and negating (bit operations: the octant is a coin toss per
+/// collision, and a branch on it mispredicted most of the time). sin ψ and
+/// cos ψ are their Taylor polynomials to ψ^17 and ψ^18 (truncation below 10^-19
+/// on [0, π/4], so within an ulp or two of libm after rounding), written out
+/// because a call of libm's sincos in the NTC loop cost more than the
+/// polynomials (its call spills every live register of the loop), and no
+/// library named in DESIGN.md has an inline one.
 inline std::array<double, 2> unit_circle(double u) {
   const double w = 8.0 * u;
   const int o = std::min(static_cast<int>(w), 7);
   const double f = w - o;
   // φ = (π/4)(o + f): even o, a quarter turn o/2 plus ψ = (π/4) f; odd o,
   // (o + 1)/2 quarter turns minus ψ = (π/4)(1 − f).
-  const bool odd = (o & 1) != 0;
-  double sp, cp;
-  sincos(0.25 * std::numbers::pi * (odd ? 1.0 - f : f), &sp, &cp);
-  if (odd) sp = -sp;
-  switch (((o + 1) >> 1) & 3) {
-    case 0:
-      return {cp, sp};
-    case 1:
-      return {-sp, cp};
-    case 2:
-      return {-cp, -sp};
-    default:
-      return {sp, -cp};
-  }
+  const unsigned odd = static_cast<unsigned>(o) & 1u;
+  const double x = 0.25 * std::numbers::pi * (odd != 0 ? 1.0 - f : f);
+  const double x2 = x * x;
+  // (−1)^k / (2k + 1)! and (−1)^k / (2k)!, by Horner in x².
+  constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
+                   s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
+  constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
+                   c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
+  const double sp = x + x * x2 * (s3 + x2 * (s5 + x2 * (s7 + x2 * (s9 + x2 * (s11 + x2 * (s13 + x2 * (s15 + x2 * s17)))))));
+  const double cp =
+      1.0 - 0.5 * x2 + x2 * x2 * (c4 + x2 * (c6 + x2 * (c8 + x2 * (c10 + x2 * (c12 + x2 * (c14 + x2 * (c16 + x2 * c18)))))));
+  // Quarter turns q: (cos, sin) = (c, s), (−s, c), (−c, −s), (s, −c) of
+  // (c, s) = (cos ψ, ±sin ψ), the sign − for odd o.
+  const unsigned q = ((static_cast<unsigned>(o) + 1u) >> 1) & 3u;
+  const std::uint64_t swap = 0u - static_cast<std::uint64_t>(q & 1u);  // all ones for odd q
+  const std::uint64_t cb = std::bit_cast<std::uint64_t>(cp);
+  const std::uint64_t sb = std::bit_cast<std::uint64_t>(sp) ^ (static_cast<std::uint64_t>(odd) << 63);
+  const std::uint64_t a = (cb & ~swap) | (sb & swap), b = (sb & ~swap) | (cb & swap);
+  return {std::bit_cast<double>(a ^ (static_cast<std::uint64_t>(((q + 1u) >> 1) & 1u) << 63)),
+          std::bit_cast<double>(b ^ (static_cast<std::uint64_t>(q >> 1) << 63))};
 }
 
 /// \brief Gives a pair of equal-mass particles a new relative velocity of the same

@@ -6,8 +6,10 @@
 // hashed). The values were recorded with the in-place cycle-leader sort
 // (commit 6039a0f) and stayed the same through the in-place window sort, the
 // dropped id ordering pass and the batched Philox draws; they were
-// re-recorded once, when the azimuth's cos and sin became the octant-reduced
-// unit_circle (the same angle to within an ulp, other last bits). Two boxes:
+// re-recorded when the azimuth's cos and sin became the octant-reduced
+// unit_circle (the same angle to within an ulp, other last bits), and again
+// when unit_circle's sin and cos became inline polynomials instead of libm's
+// sincos (within two ulps of it: other last bits). Two boxes:
 // closed specular (the benchmark's case) and a mixed one (periodic x, diffuse
 // walls along y, specular z) that sends particles across the whole box
 // through the periodic wrap.
@@ -76,7 +78,7 @@ std::uint64_t run(const DomainBoundaries& bc) {
 
 TEST(DsmcStateHash, ClosedSpecularBoxMatchesReference) {
   const std::uint64_t h = run(DomainBoundaries::all(FaceBoundary::specular()));
-  EXPECT_EQ(h, 0xa8b30b493e1c2bf2ull) << std::hex << "hash 0x" << h;
+  EXPECT_EQ(h, 0x134d61a47e6ddb8bull) << std::hex << "hash 0x" << h;
 }
 
 TEST(DsmcStateHash, MixedBoundariesMatchReference) {
@@ -84,7 +86,7 @@ TEST(DsmcStateHash, MixedBoundariesMatchReference) {
   bc.face[0] = {FaceBoundary::periodic(), FaceBoundary::periodic()};
   bc.face[1] = {FaceBoundary::diffuse(1.0), FaceBoundary::diffuse(2.0, {0.0, 0.0, 0.5})};
   const std::uint64_t h = run(bc);
-  EXPECT_EQ(h, 0x115aeeec7dee01fdull) << std::hex << "hash 0x" << h;
+  EXPECT_EQ(h, 0x4bbd84ad972735aaull) << std::hex << "hash 0x" << h;
 }
 
 }  // namespace
