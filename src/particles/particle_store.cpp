@@ -9,6 +9,10 @@
 #include <string>
 #include <type_traits>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "fluctus/core/error.hpp"
 
 namespace fluctus::particles {
@@ -409,7 +413,67 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small_low
   }
 }
 
+#if defined(__x86_64__)
+// rank_small_low_words for n <= 16 with AVX-512 intrinsics: the cell's ids
+// go straight from the store into one vector (a masked load reads nothing
+// past the cell), where the generic version writes them to a pad that it
+// then reloads as a vector (a load the stores cannot forward to, so it waits
+// for them), and the ranks go to order[] by one masked scatter.
+__attribute__((target("avx512f"))) void rank16_low_words_avx512(const std::uint64_t* id, std::uint32_t n,
+                                                               std::uint32_t b, std::uint32_t* order) {
+  const auto valid = static_cast<__mmask16>((1u << n) - 1u);
+  const __m512i lo = _mm512_maskz_loadu_epi64(static_cast<__mmask8>(valid & 0xFFu), id);
+  const __m512i hi = _mm512_maskz_loadu_epi64(static_cast<__mmask8>(valid >> 8), id + 8);
+  // The low 32-bit word of each of the 16 ids (little-endian: the even words).
+  const __m512i keys = _mm512_permutex2var_epi32(
+      lo, _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30), hi);
+  const __m512i one = _mm512_set1_epi32(1);
+  __m512i rank = _mm512_setzero_si512();
+  for (std::uint32_t j = 0; j < n; ++j) {
+    const __m512i bj = _mm512_set1_epi32(static_cast<int>(static_cast<std::uint32_t>(id[j])));
+    rank = _mm512_mask_add_epi32(rank, _mm512_cmplt_epu32_mask(bj, keys), rank, one);  // +1 where id[j] is below
+  }
+  const __m512i slot = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(b)),
+                                        _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  _mm512_mask_i32scatter_epi32(order, valid, rank, slot, 4);
+}
+const bool kHaveAvx512 = [] {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") != 0;
+}();
+#endif
+
 }  // namespace
+
+namespace detail {
+
+bool rank_ids_have_avx512() {
+#if defined(__x86_64__)
+  return kHaveAvx512;
+#else
+  return false;
+#endif
+}
+
+void rank_ids(const std::uint64_t* id, std::uint32_t n, std::uint32_t b, std::uint32_t* order, bool low_words,
+              bool avx512) {
+  if (n > kRankBlock) throw Error("detail::rank_ids: more than 32 ids");
+#if defined(__x86_64__)
+  if (low_words && n <= 16 && avx512 && kHaveAvx512) {
+    rank16_low_words_avx512(id, n, b, order);
+    return;
+  }
+#else
+  (void)avx512;
+#endif
+  if (low_words) {
+    rank_small_low_words(id, n, b, order);
+  } else {
+    rank_small(id, n, b, order);
+  }
+}
+
+}  // namespace detail
 
 void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   // Not stored in id order: the sort would then move most particles a second
@@ -418,11 +482,7 @@ void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   // Cells of more than 32 (rare at the usual 10-20 per cell) sort their slots.
   const std::uint32_t b = offsets_[c], n = offsets_[c + 1] - b;
   if (n <= kRankBlock) {
-    if (ids_below_2_32_) {
-      rank_small_low_words(id_.data() + b, n, b, order);
-    } else {
-      rank_small(id_.data() + b, n, b, order);
-    }
+    detail::rank_ids(id_.data() + b, n, b, order, ids_below_2_32_, true);
     return;
   }
   for (std::uint32_t k = 0; k < n; ++k) order[k] = b + k;

@@ -43,6 +43,18 @@ class CellIndexer {
   std::size_t num_cells_ = 0;
 };
 
+namespace detail {
+/// \brief The ranks behind ParticleStore::cell_id_order, for n <= 32 unique
+/// ids: order[rank of id[k] among id[0, n)] = b + k. `low_words`: every id is
+/// below 2^32 (their low words are ranked); `avx512`: the AVX-512 version may
+/// be taken (where the CPU has it). Every choice gives the same order; exposed
+/// so that the tests check each one on any machine.
+void rank_ids(const std::uint64_t* id, std::uint32_t n, std::uint32_t b, std::uint32_t* order, bool low_words,
+              bool avx512);
+/// \brief Whether rank_ids can take its AVX-512 version on this CPU.
+[[nodiscard]] bool rank_ids_have_avx512();
+}  // namespace detail
+
 /// \brief Particles as structure of arrays: position x, y, z and velocity
 /// vx, vy, vz (doubles, reduced units), a 64-bit global id (what every random
 /// number of a particle is keyed by, and the order in which a cell's

@@ -373,6 +373,39 @@ TEST(ParticleStore, CellIdOrderWithWideIds) {
   EXPECT_TRUE(sorted_by_cell(g.store, g.idx)) << "wide ids set after a sort of narrow ones";
 }
 
+// Every version of the rank kernel behind cell_id_order (64-bit ids, low
+// 32-bit words, and the AVX-512 one where the CPU has it) lists 1 to 32
+// random unique ids in increasing order, offset by b.
+TEST(ParticleStore, EveryRankKernelOrdersIds) {
+  const core::Rng rng(77);
+  std::printf("[store] AVX-512 rank kernel %s\n", detail::rank_ids_have_avx512() ? "tested" : "not available here");
+  for (std::uint32_t n = 1; n <= 32; ++n) {
+    for (std::uint32_t trial = 0; trial < 20; ++trial) {
+      std::set<std::uint64_t> unique;
+      std::uint32_t k = 0;
+      while (unique.size() < n)
+        unique.insert(static_cast<std::uint64_t>(rng.uniform(core::RngPurpose::kTest, n, trial, 0, k++) * 4294967296.0));
+      std::vector<std::uint64_t> ids(unique.begin(), unique.end());
+      std::rotate(ids.begin(), ids.begin() + trial % n, ids.end());
+      std::reverse(ids.begin(), ids.begin() + (trial * 7) % (n + 1));
+      const std::uint32_t b = 1000 + trial;
+      for (const bool low : {false, true}) {
+        for (const bool avx : {false, true}) {
+          std::vector<std::uint32_t> order(n, 0);
+          detail::rank_ids(ids.data(), n, b, order.data(), low, avx);
+          for (std::uint32_t r = 0; r < n; ++r) {
+            ASSERT_GE(order[r], b);
+            ASSERT_LT(order[r], b + n);
+            if (r > 0) {
+              ASSERT_LT(ids[order[r - 1] - b], ids[order[r] - b]) << n << " ids, low words " << low << ", avx512 " << avx;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(ParticleStore, CapacityIsReusedAndBytesPerParticleCounted) {
   Fixture f;
   f.store.reserve(3000);
