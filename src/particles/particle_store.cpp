@@ -418,7 +418,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small_low
 // go straight from the store into one vector (a masked load reads nothing
 // past the cell), where the generic version writes them to a pad that it
 // then reloads as a vector (a load the stores cannot forward to, so it waits
-// for them), and the ranks go to order[] by one masked scatter.
+// for them). The ranks leave by one vector store (a masked scatter to
+// order[] measured the same).
 __attribute__((target("avx512f"))) void rank16_low_words_avx512(const std::uint64_t* id, std::uint32_t n,
                                                                std::uint32_t b, std::uint32_t* order) {
   const auto valid = static_cast<__mmask16>((1u << n) - 1u);
@@ -433,9 +434,9 @@ __attribute__((target("avx512f"))) void rank16_low_words_avx512(const std::uint6
     const __m512i bj = _mm512_set1_epi32(static_cast<int>(static_cast<std::uint32_t>(id[j])));
     rank = _mm512_mask_add_epi32(rank, _mm512_cmplt_epu32_mask(bj, keys), rank, one);  // +1 where id[j] is below
   }
-  const __m512i slot = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(b)),
-                                        _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
-  _mm512_mask_i32scatter_epi32(order, valid, rank, slot, 4);
+  alignas(64) std::uint32_t r[16];
+  _mm512_store_si512(r, rank);
+  for (std::uint32_t k = 0; k < n; ++k) order[r[k]] = b + k;
 }
 const bool kHaveAvx512 = [] {
   __builtin_cpu_init();
