@@ -35,6 +35,7 @@
 #include "fluctus/core/decomposition.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/migration.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
@@ -75,8 +76,10 @@ GasInit gas(std::uint64_t n) {
 
 /// The engine on the decomposition of `comm` (ranks per direction `split`),
 /// initialised from id slices and run kSteps; every particle on rank 0.
+/// With `tally_mass`, a FaceTally counts planes x = 3 and y = 5 and the mass
+/// through them (summed over the ranks) is returned there.
 std::vector<Particle> run_distributed(MPI_Comm comm, std::array<int, 3> split, const DomainBoundaries& bc,
-                                      int steps, std::uint64_t* sent = nullptr) {
+                                      int steps, std::uint64_t* sent = nullptr, double* tally_mass = nullptr) {
   const std::array<bool, 3> periodic{bc.face[0][0].kind == BoundaryKind::kPeriodic,
                                      bc.face[1][0].kind == BoundaryKind::kPeriodic,
                                      bc.face[2][0].kind == BoundaryKind::kPeriodic};
@@ -85,24 +88,34 @@ std::vector<Particle> run_distributed(MPI_Comm comm, std::array<int, 3> split, c
   const DsmcParams p = gas_params();
   const core::Rng rng(31);
   Dsmc dsmc(domain, bc, p, std::make_unique<NtcHardSphere>(p, domain.local_cells()), rng);
+  FaceTally tally(kHydro, p.mass);
+  tally.select_plane(0, 3);
+  tally.select_plane(1, 5);
+  if (tally_mass) dsmc.set_face_tally(&tally);
   const auto n = static_cast<std::uint64_t>(kPerCell * static_cast<double>(kHydro.num_cells()));
   const auto r = static_cast<std::uint64_t>(dec.rank()), P = static_cast<std::uint64_t>(dec.size());
   init_gas(dsmc.store(), domain.global_cells(), gas(n), p.mass, rng, n * r / P, n * (r + 1) / P);
   dsmc.sort();
   for (int s = 0; s < steps; ++s) dsmc.step(0.5);
   if (sent) *sent = dsmc.migration_totals().sent;
+  if (tally_mass) *tally_mass = core::Comm(comm).sum(tally.plane_flux(0, 3).mass + tally.plane_flux(1, 5).mass);
   return gather(dsmc.store(), comm);
 }
 
 /// The one-process engine (the original constructor) on the same gas.
-std::vector<Particle> run_serial(const DomainBoundaries& bc, int steps) {
+std::vector<Particle> run_serial(const DomainBoundaries& bc, int steps, double* tally_mass = nullptr) {
   const DsmcParams p = gas_params();
   const core::Rng rng(31);
   Dsmc dsmc(kHydro, bc, p, std::make_unique<NtcHardSphere>(p, kHydro), rng);
+  FaceTally tally(kHydro, p.mass);
+  tally.select_plane(0, 3);
+  tally.select_plane(1, 5);
+  if (tally_mass) dsmc.set_face_tally(&tally);
   const auto n = static_cast<std::uint64_t>(kPerCell * static_cast<double>(kHydro.num_cells()));
   init_gas(dsmc.store(), kHydro, gas(n), p.mass, rng, 0, n);
   dsmc.sort();
   for (int s = 0; s < steps; ++s) dsmc.step(0.5);
+  if (tally_mass) *tally_mass = tally.plane_flux(0, 3).mass + tally.plane_flux(1, 5).mass;
   return gather(dsmc.store(), MPI_COMM_SELF);
 }
 
@@ -113,17 +126,21 @@ DomainBoundaries walls_in_y() {
   return bc;
 }
 
-void expect_identical(const DomainBoundaries& bc, const char* what) {
+/// With `tally`, also the mass through two tallied planes (whole particles of
+/// mass 1, so the sum is exact in any order) equals the serial run's.
+void expect_identical(const DomainBoundaries& bc, const char* what, bool tally = false) {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   std::vector<Particle> serial;
-  if (rank == 0) serial = run_serial(bc, kSteps);
+  double serial_mass = 0.0;
+  if (rank == 0) serial = run_serial(bc, kSteps, tally ? &serial_mass : nullptr);
   std::vector<std::array<int, 3>> splits{{0, 0, 0}};
   if (size > 1) splits.insert(splits.end(), {{size, 1, 1}, {1, size, 1}, {1, 1, size}});
   for (const auto& split : splits) {
     std::uint64_t sent = 0;
-    const auto dist = run_distributed(MPI_COMM_WORLD, split, bc, kSteps, &sent);
+    double dist_mass = 0.0;
+    const auto dist = run_distributed(MPI_COMM_WORLD, split, bc, kSteps, &sent, tally ? &dist_mass : nullptr);
     const auto total_sent = static_cast<std::uint64_t>(core::Comm::world().sum(static_cast<std::int64_t>(sent)));
     if (rank != 0) continue;
     SCOPED_TRACE(std::string(what) + ", split " + std::to_string(split[0]) + "x" + std::to_string(split[1]) + "x" +
@@ -142,6 +159,10 @@ void expect_identical(const DomainBoundaries& bc, const char* what) {
     }
     EXPECT_EQ(differ, 0u);
     EXPECT_EQ(hash(dist), hash(serial));
+    if (tally) {
+      EXPECT_NE(serial_mass, 0.0);
+      EXPECT_EQ(dist_mass, serial_mass) << "tallied mass";
+    }
     std::printf("[dsmc mpi] %s on %d rank(s), split %dx%dx%d: %zu particles, %llu migrations, hash %016llx "
                 "(serial %016llx)\n",
                 what, size, split[0], split[1], split[2], dist.size(), static_cast<unsigned long long>(total_sent),
@@ -164,6 +185,15 @@ TEST(DsmcMpi, OpenFacesBitwiseOnAnyRankCount) {
   bc.face[0][0] = FaceBoundary::open();
   bc.face[0][1] = FaceBoundary::open();
   expect_identical(bc, "open faces in x");
+}
+
+// The streaming pass with a face tally (the per-particle path) on one rank of
+// several records the same local cells and leavers as without.
+TEST(DsmcMpi, OpenFacesWithTallyBitwiseOnAnyRankCount) {
+  DomainBoundaries bc = DomainBoundaries::all(FaceBoundary::periodic());
+  bc.face[0][0] = FaceBoundary::open();
+  bc.face[0][1] = FaceBoundary::open();
+  expect_identical(bc, "open faces in x, tallied", true);
 }
 
 TEST(DsmcMpi, ComparisonCanFail) {
