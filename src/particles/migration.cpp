@@ -34,31 +34,18 @@ bool Migrator::local_cell(double x, double y, double z, std::int64_t& gi, std::i
   return true;
 }
 
-MigrationStats Migrator::migrate(ParticleStore& store) {
-  // 1. Every particle's global cell: a local cell for the stayers (into the
-  // cell buffer), a destination for the others.
-  const core::Box& box = domain_->local_box();
-  const std::size_t n = store.size();
-  leaving_.clear();
-  dest_.clear();
-  const double* px = std::as_const(store).x(0);
-  const double* py = std::as_const(store).x(1);
-  const double* pz = std::as_const(store).x(2);
-  std::uint32_t* cell = store.cell_buffer();
-  for (std::size_t i = 0; i < n; ++i) {
-    std::int64_t gi, gj, gk;
-    if (local_cell(px[i], py[i], pz[i], gi, gj, gk, cell[i])) [[likely]] continue;
-    cell[i] = store.sorted_cell_of_slot(i);  // where this gap lies in the cell order
-    leaving_.push_back(static_cast<std::uint32_t>(i));
-    dest_.push_back(domain_->owner(gi + box.lo[0], gj + box.lo[1], gk + box.lo[2]));
-  }
-  return exchange(store);
-}
+MigrationStats Migrator::migrate(ParticleStore& store) { return collect(store, nullptr); }
 
 MigrationStats Migrator::migrate(ParticleStore& store, const std::vector<std::uint32_t>& leavers) {
   if (!store.cells_recorded())
     throw Error("Migrator::migrate: the leavers' list needs the local cells recorded by the stream");
-  // 1. Only the leavers: their destinations, and their gaps' places.
+  return collect(store, &leavers);
+}
+
+MigrationStats Migrator::collect(ParticleStore& store, const std::vector<std::uint32_t>* leavers) {
+  // 1. The leavers: their destinations, and their gaps' places (the cell that
+  // held the slot at the last sort). Without the stream's list, every
+  // particle's global cell: a local cell for the stayers (into the cell buffer).
   const core::Box& box = domain_->local_box();
   const std::size_t n = store.size();
   leaving_.clear();
@@ -67,14 +54,23 @@ MigrationStats Migrator::migrate(ParticleStore& store, const std::vector<std::ui
   const double* py = std::as_const(store).x(1);
   const double* pz = std::as_const(store).x(2);
   std::uint32_t* cell = store.cell_buffer();
-  for (const std::uint32_t i : leavers) {
-    std::int64_t gi, gj, gk;
-    std::uint32_t local = 0;
-    if (i >= n || local_cell(px[i], py[i], pz[i], gi, gj, gk, local))
-      throw Error("Migrator::migrate: a listed leaver is not a particle outside this rank's block");
+  const auto leave = [&](std::uint32_t i, std::int64_t gi, std::int64_t gj, std::int64_t gk) {
     cell[i] = store.sorted_cell_of_slot(i);
     leaving_.push_back(i);
     dest_.push_back(domain_->owner(gi + box.lo[0], gj + box.lo[1], gk + box.lo[2]));
+  };
+  std::int64_t gi = 0, gj = 0, gk = 0;
+  if (leavers == nullptr) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (!local_cell(px[i], py[i], pz[i], gi, gj, gk, cell[i])) [[unlikely]]
+        leave(static_cast<std::uint32_t>(i), gi, gj, gk);
+  } else {
+    for (const std::uint32_t i : *leavers) {
+      std::uint32_t local = 0;
+      if (i >= n || local_cell(px[i], py[i], pz[i], gi, gj, gk, local))
+        throw Error("Migrator::migrate: a listed leaver is not a particle outside this rank's block");
+      leave(i, gi, gj, gk);
+    }
   }
   return exchange(store);
 }
