@@ -496,11 +496,11 @@ void ParticleStore::fit_scratch(std::size_t need) {
   // and given back when a quarter would do: the first sorts of a fresh store,
   // or a migration of a whole initial state, want a window far wider than a
   // steady run does, and that high-water mark would stay in the memory.
+  // Its contents need not survive: both callers overwrite what they use.
   if (scratch_.size() >= need && scratch_.capacity() <= 4 * need) return;
   if (scratch_.capacity() < need || scratch_.capacity() > 4 * need) {
     std::vector<std::uint32_t> fresh;
     fresh.reserve(need);
-    fresh.assign(scratch_.begin(), scratch_.begin() + static_cast<std::ptrdiff_t>(std::min(scratch_.size(), need)));
     scratch_.swap(fresh);
   }
   scratch_.resize(need);
