@@ -12,8 +12,6 @@
 // `mpirun -n 2 bench/bench_dsmc --benchmark_filter=Mpi`.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
-#include <ctime>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -24,20 +22,12 @@
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
 #include "mpi_benchmark_main.hpp"
+#include "step_phases.hpp"
 
 namespace {
 
 using namespace fluctus;
 using namespace fluctus::particles;
-using Clock = std::chrono::steady_clock;
-
-// CPU time of this thread (s): on a shared machine the wall clock also counts
-// the time the scheduler gave to other processes.
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 void BM_DsmcStep(benchmark::State& state) {
   const auto target = static_cast<double>(state.range(0));
@@ -58,35 +48,19 @@ void BM_DsmcStep(benchmark::State& state) {
   const double tau = kLambda / std::sqrt(8.0 / std::numbers::pi);
   const double dt = 0.14 * tau;
   for (int s = 0; s < 10; ++s) dsmc.step(dt);  // v_r,max settles, the store is sorted
-  double t_stream = 0, t_sort = 0, t_collide = 0;  // thread CPU time per phase (s)
-  double t_wall = 0;
-  std::uint64_t collisions = 0, steps = 0;
-  for (auto _ : state) {
-    const auto w0 = Clock::now();
-    const double a = thread_cpu_seconds();
-    (void)dsmc.stream(dt);
-    const double b = thread_cpu_seconds();
-    dsmc.sort();
-    const double c = thread_cpu_seconds();
-    collisions += dsmc.collide(dt).collisions;
-    const double d = thread_cpu_seconds();
-    t_wall += std::chrono::duration<double>(Clock::now() - w0).count();
-    t_stream += b - a;
-    t_sort += c - b;
-    t_collide += d - c;
-    ++steps;
-  }
-  const double ps = static_cast<double>(dsmc.store().size()) * static_cast<double>(steps);
+  bench::StepPhases t;
+  for (auto _ : state) t.step(dsmc, dt);
+  const double ps = static_cast<double>(dsmc.store().size()) * static_cast<double>(t.steps);
   state.SetItemsProcessed(static_cast<std::int64_t>(ps));
   state.counters["particles"] = static_cast<double>(dsmc.store().size());
   // Per core: particle-steps per second of this thread's CPU time; the wall
   // figure is lower whenever the core was shared.
-  state.counters["Mpart_steps/s"] = ps / (t_stream + t_sort + t_collide) / 1e6;
-  state.counters["Mpart_steps/s_wall"] = ps / t_wall / 1e6;
-  state.counters["ns_stream"] = 1e9 * t_stream / ps;
-  state.counters["ns_sort"] = 1e9 * t_sort / ps;
-  state.counters["ns_collide"] = 1e9 * t_collide / ps;
-  state.counters["coll/part_step"] = 2.0 * static_cast<double>(collisions) / ps;
+  state.counters["Mpart_steps/s"] = ps / t.cpu() / 1e6;
+  state.counters["Mpart_steps/s_wall"] = ps / t.wall / 1e6;
+  state.counters["ns_stream"] = 1e9 * t.stream / ps;
+  state.counters["ns_sort"] = 1e9 * t.sort / ps;
+  state.counters["ns_collide"] = 1e9 * t.collide / ps;
+  state.counters["coll/part_step"] = 2.0 * static_cast<double>(t.collisions) / ps;
   state.counters["bytes/part"] = dsmc.bytes_per_particle();
 }
 
@@ -115,40 +89,27 @@ void BM_DsmcStepMpi(benchmark::State& state) {
   const double tau = kLambda / std::sqrt(8.0 / std::numbers::pi);
   const double dt = 0.14 * tau;
   for (int s = 0; s < 10; ++s) dsmc.step(dt);
-  double t_stream = 0, t_sort = 0, t_collide = 0, t_wall = 0;
-  std::uint64_t collisions = 0, steps = 0;
+  bench::StepPhases t;
   const std::uint64_t sent0 = dsmc.migration_totals().sent;
   comm.barrier();
   for (auto _ : state) {
-    const auto w0 = Clock::now();
-    const double a = thread_cpu_seconds();
-    (void)dsmc.stream(dt);
-    const double b = thread_cpu_seconds();
-    dsmc.sort();
-    const double c = thread_cpu_seconds();
-    collisions += dsmc.collide(dt).collisions;
-    const double d = thread_cpu_seconds();
-    comm.barrier();
-    t_wall += std::chrono::duration<double>(Clock::now() - w0).count();
-    t_stream += b - a;
-    t_sort += c - b;
-    t_collide += d - c;
-    ++steps;
+    t.step(dsmc, dt);
+    comm.barrier();  // (outside the timed phases; the wall rate below is the slowest rank's steps)
   }
   const double n_all = static_cast<double>(comm.sum(static_cast<std::int64_t>(dsmc.store().size())));
-  const double ps = n_all * static_cast<double>(steps);
-  const double cpu = comm.sum(t_stream + t_sort + t_collide);
+  const double ps = n_all * static_cast<double>(t.steps);
+  const double cpu = comm.sum(t.cpu());
   const double sent = static_cast<double>(comm.sum(static_cast<std::int64_t>(dsmc.migration_totals().sent - sent0)));
   state.SetItemsProcessed(static_cast<std::int64_t>(ps));
   state.counters["ranks"] = comm.size();
   state.counters["particles"] = n_all;
   state.counters["Mpart_steps/s/core"] = ps / cpu / 1e6;
-  state.counters["Mpart_steps/s_wall"] = ps / comm.max(t_wall) / 1e6;
-  state.counters["ns_stream"] = 1e9 * comm.sum(t_stream) / ps;
-  state.counters["ns_sort+migr"] = 1e9 * comm.sum(t_sort) / ps;
-  state.counters["ns_collide"] = 1e9 * comm.sum(t_collide) / ps;
+  state.counters["Mpart_steps/s_wall"] = ps / comm.max(t.wall) / 1e6;
+  state.counters["ns_stream"] = 1e9 * comm.sum(t.stream) / ps;
+  state.counters["ns_sort+migr"] = 1e9 * comm.sum(t.sort) / ps;
+  state.counters["ns_collide"] = 1e9 * comm.sum(t.collide) / ps;
   state.counters["migr/part_step"] = sent / ps;
-  state.counters["coll/part_step"] = 2.0 * static_cast<double>(comm.sum(static_cast<std::int64_t>(collisions))) / ps;
+  state.counters["coll/part_step"] = 2.0 * static_cast<double>(comm.sum(static_cast<std::int64_t>(t.collisions))) / ps;
   state.counters["bytes/part"] = comm.sum(dsmc.bytes_per_particle() * static_cast<double>(dsmc.store().size())) / n_all;
 }
 

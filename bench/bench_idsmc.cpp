@@ -29,18 +29,14 @@
 #include "fluctus/particles/isotropic_dsmc.hpp"
 #include "fluctus/particles/stochastic_hard_spheres.hpp"
 #include "mpi_benchmark_main.hpp"
+#include "step_phases.hpp"
 
 namespace {
 
 using namespace fluctus;
 using namespace fluctus::particles;
 using Clock = std::chrono::steady_clock;
-
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+using bench::thread_cpu_seconds;
 
 // D = 1, χ = 1.
 DsmcParams gas_params() {
@@ -72,36 +68,19 @@ void BM_GridFreeStep(benchmark::State& state) {
   init_gas(dsmc.store(), cells, g, p.mass, rng, 0, g.num_particles);
   const double dt = 0.02;
   for (int s = 0; s < 5; ++s) dsmc.step(dt);
-  double t_stream = 0, t_sort = 0, t_collide = 0, t_wall = 0;
-  std::uint64_t steps = 0, candidates = 0, collisions = 0;
-  for (auto _ : state) {
-    const auto w0 = Clock::now();
-    const double a = thread_cpu_seconds();
-    (void)dsmc.stream(dt);
-    const double b = thread_cpu_seconds();
-    dsmc.sort();
-    const double c = thread_cpu_seconds();
-    const CollisionStats st = dsmc.collide(dt);
-    const double d = thread_cpu_seconds();
-    t_wall += std::chrono::duration<double>(Clock::now() - w0).count();
-    t_stream += b - a;
-    t_sort += c - b;
-    t_collide += d - c;
-    candidates += st.candidates;
-    collisions += st.collisions;
-    ++steps;
-  }
-  const double ps = static_cast<double>(dsmc.store().size()) * static_cast<double>(steps);
+  bench::StepPhases t;
+  for (auto _ : state) t.step(dsmc, dt);
+  const double ps = static_cast<double>(dsmc.store().size()) * static_cast<double>(t.steps);
   state.SetItemsProcessed(static_cast<std::int64_t>(ps));
   state.SetLabel(model);
   state.counters["density"] = n;
-  state.counters["Mpart_steps/s"] = ps / (t_stream + t_sort + t_collide) / 1e6;
-  state.counters["Mpart_steps/s_wall"] = ps / t_wall / 1e6;
-  state.counters["ns_stream"] = 1e9 * t_stream / ps;
-  state.counters["ns_sort"] = 1e9 * t_sort / ps;
-  state.counters["ns_collide"] = 1e9 * t_collide / ps;
-  state.counters["candidates/ps"] = static_cast<double>(candidates) / ps;
-  state.counters["collisions/ps"] = static_cast<double>(collisions) / ps;
+  state.counters["Mpart_steps/s"] = ps / t.cpu() / 1e6;
+  state.counters["Mpart_steps/s_wall"] = ps / t.wall / 1e6;
+  state.counters["ns_stream"] = 1e9 * t.stream / ps;
+  state.counters["ns_sort"] = 1e9 * t.sort / ps;
+  state.counters["ns_collide"] = 1e9 * t.collide / ps;
+  state.counters["candidates/ps"] = static_cast<double>(t.candidates) / ps;
+  state.counters["collisions/ps"] = static_cast<double>(t.collisions) / ps;
 }
 
 BENCHMARK(BM_GridFreeStep)->Args({0, 100})->Args({1, 100})->Args({0, 400})->Args({1, 400})->Unit(benchmark::kMillisecond);
