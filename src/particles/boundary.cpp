@@ -283,11 +283,11 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
   // the list of the particles that left it (saving the Migrator that read).
   const CellIndexer indexer(cells);
   std::uint32_t* __restrict cell = store.cell_buffer();
-  std::array<std::uint32_t, 3> blo{}, bn{};
+  const core::Box block = owned != nullptr ? owned->block : cells.box();
+  std::array<std::uint32_t, 3> blo{}, bn{};  // the block for the vectorised kernel
   for (std::size_t d = 0; d < 3; ++d) {
-    blo[d] = owned != nullptr ? static_cast<std::uint32_t>(owned->block.lo[d]) : 0u;
-    bn[d] = owned != nullptr ? static_cast<std::uint32_t>(owned->block.n[d])
-                             : static_cast<std::uint32_t>(cells.cells(static_cast<int>(d)));
+    blo[d] = static_cast<std::uint32_t>(block.lo[d]);
+    bn[d] = static_cast<std::uint32_t>(block.n[d]);
   }
   std::vector<std::uint32_t>* leavers = owned != nullptr ? owned->leavers : nullptr;
   if (owned != nullptr && leavers == nullptr)
@@ -295,12 +295,8 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
   if (leavers != nullptr) leavers->clear();
   // The cell of particle i in the block, from its position (after a trace).
   const auto place = [&](std::size_t i) {
-    const auto ci = static_cast<std::uint32_t>(indexer.index(px[i], 0)) - blo[0];
-    const auto cj = static_cast<std::uint32_t>(indexer.index(py[i], 1)) - blo[1];
-    const auto ck = static_cast<std::uint32_t>(indexer.index(pz[i], 2)) - blo[2];
-    if (ci < bn[0] && cj < bn[1] && ck < bn[2]) {
-      cell[i] = (ck * bn[1] + cj) * bn[0] + ci;
-    } else {
+    std::array<std::int64_t, 3> g{};
+    if (!indexer.block_cell(px[i], py[i], pz[i], block, g, cell[i])) {
       cell[i] = kLeaverCell;  // (only with a block: the whole grid holds every clamped index)
       leavers->push_back(static_cast<std::uint32_t>(i));
     }

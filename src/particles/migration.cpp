@@ -3,6 +3,7 @@
 #include "fluctus/particles/migration.hpp"
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <string>
 #include <utility>
@@ -18,21 +19,6 @@ Migrator::Migrator(const ParticleDomain& domain)
       recv_count_(static_cast<std::size_t>(domain.size()), 0),
       send_offset_(static_cast<std::size_t>(domain.size()) + 1, 0),
       recv_offset_(static_cast<std::size_t>(domain.size()) + 1, 0) {}
-
-bool Migrator::local_cell(double x, double y, double z, std::int64_t& gi, std::int64_t& gj, std::int64_t& gk,
-                          std::uint32_t& local) const {
-  // Block-relative global cell indices; unsigned compares fold the < 0 tests in.
-  const core::Box& box = domain_->local_box();
-  gi = global_.index(x, 0) - box.lo[0];
-  gj = global_.index(y, 1) - box.lo[1];
-  gk = global_.index(z, 2) - box.lo[2];
-  if (static_cast<std::uint64_t>(gi) >= static_cast<std::uint64_t>(box.n[0]) ||
-      static_cast<std::uint64_t>(gj) >= static_cast<std::uint64_t>(box.n[1]) ||
-      static_cast<std::uint64_t>(gk) >= static_cast<std::uint64_t>(box.n[2]))
-    return false;
-  local = static_cast<std::uint32_t>((gk * box.n[1] + gj) * box.n[0] + gi);
-  return true;
-}
 
 MigrationStats Migrator::migrate(ParticleStore& store) { return collect(store, nullptr); }
 
@@ -54,22 +40,22 @@ MigrationStats Migrator::collect(ParticleStore& store, const std::vector<std::ui
   const double* py = std::as_const(store).x(1);
   const double* pz = std::as_const(store).x(2);
   std::uint32_t* cell = store.cell_buffer();
-  const auto leave = [&](std::uint32_t i, std::int64_t gi, std::int64_t gj, std::int64_t gk) {
+  std::array<std::int64_t, 3> g{};
+  const auto leave = [&](std::uint32_t i) {
     cell[i] = store.sorted_cell_of_slot(i);
     leaving_.push_back(i);
-    dest_.push_back(domain_->owner(gi + box.lo[0], gj + box.lo[1], gk + box.lo[2]));
+    dest_.push_back(domain_->owner(g[0], g[1], g[2]));
   };
-  std::int64_t gi = 0, gj = 0, gk = 0;
   if (leavers == nullptr) {
     for (std::size_t i = 0; i < n; ++i)
-      if (!local_cell(px[i], py[i], pz[i], gi, gj, gk, cell[i])) [[unlikely]]
-        leave(static_cast<std::uint32_t>(i), gi, gj, gk);
+      if (!global_.block_cell(px[i], py[i], pz[i], box, g, cell[i])) [[unlikely]]
+        leave(static_cast<std::uint32_t>(i));
   } else {
     for (const std::uint32_t i : *leavers) {
       std::uint32_t local = 0;
-      if (i >= n || local_cell(px[i], py[i], pz[i], gi, gj, gk, local))
+      if (i >= n || global_.block_cell(px[i], py[i], pz[i], box, g, local))
         throw Error("Migrator::migrate: a listed leaver is not a particle outside this rank's block");
-      leave(i, gi, gj, gk);
+      leave(i);
     }
   }
   return exchange(store);
@@ -138,8 +124,8 @@ MigrationStats Migrator::exchange(ParticleStore& store) {
   arrival_order_.resize(na);
   for (std::size_t m = 0; m < na; ++m) {
     const Record& r = recv_[m];
-    std::int64_t gi, gj, gk;
-    if (!local_cell(r.x[0], r.x[1], r.x[2], gi, gj, gk, arrival_cell_[m]))
+    std::array<std::int64_t, 3> g{};
+    if (!global_.block_cell(r.x[0], r.x[1], r.x[2], dom.local_box(), g, arrival_cell_[m]))
       throw Error(ErrorKind::kRuntime, "particle id " + std::to_string(r.id),
                   "Migrator: received a particle this rank does not own");
     arrival_order_[m] = static_cast<std::uint32_t>(m);

@@ -497,13 +497,12 @@ void ParticleStore::fit_scratch(std::size_t need) {
   // or a migration of a whole initial state, want a window far wider than a
   // steady run does, and that high-water mark would stay in the memory.
   // Its contents need not survive: both callers overwrite what they use.
-  if (scratch_.size() >= need && scratch_.capacity() <= 4 * need) return;
   if (scratch_.capacity() < need || scratch_.capacity() > 4 * need) {
     std::vector<std::uint32_t> fresh;
     fresh.reserve(need);
     scratch_.swap(fresh);
   }
-  scratch_.resize(need);
+  if (scratch_.size() < need) scratch_.resize(need);
 }
 
 std::uint32_t ParticleStore::sorted_cell_of_slot(std::size_t i) const {

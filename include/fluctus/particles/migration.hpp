@@ -48,10 +48,6 @@ class Migrator {
   MigrationStats migrate(ParticleStore& store, const std::vector<std::uint32_t>& leavers);
 
  private:
-  // True (and the local cell) if this rank owns the position; gi, gj, gk are
-  // its global cell indices relative to the block.
-  bool local_cell(double x, double y, double z, std::int64_t& gi, std::int64_t& gj, std::int64_t& gk,
-                  std::uint32_t& local) const;
   // Step 1, the leavers (all particles looked at, or the listed ones), then exchange().
   MigrationStats collect(ParticleStore& store, const std::vector<std::uint32_t>* leavers);
   // Steps 2-5, after leaving_ and dest_ are set: exchange, place the arrivals.

@@ -28,6 +28,22 @@ class CellIndexer {
   /// per-direction part of cell_of (the same floating-point operations, so a
   /// rank that splits the grid assigns exactly the cells one rank would).
   [[nodiscard]] std::int64_t index(double x, int d) const { return clamp(x, d); }
+  /// \brief The cell of (x, y, z) in `block` (a block of this grid's cells,
+  /// numbered x fastest within it): true and its linear id in `local` if the
+  /// block holds it; `g` gets its cell indices along each direction in any case.
+  /// How a rank of several finds its own cells (the stream, the Migrator).
+  [[nodiscard]] bool block_cell(double x, double y, double z, const core::Box& block, std::array<std::int64_t, 3>& g,
+                                std::uint32_t& local) const {
+    g = {clamp(x, 0), clamp(y, 1), clamp(z, 2)};
+    const std::int64_t i = g[0] - block.lo[0], j = g[1] - block.lo[1], k = g[2] - block.lo[2];
+    // Unsigned compares fold the < 0 tests in.
+    if (static_cast<std::uint64_t>(i) >= static_cast<std::uint64_t>(block.n[0]) ||
+        static_cast<std::uint64_t>(j) >= static_cast<std::uint64_t>(block.n[1]) ||
+        static_cast<std::uint64_t>(k) >= static_cast<std::uint64_t>(block.n[2]))
+      return false;
+    local = static_cast<std::uint32_t>((k * block.n[1] + j) * block.n[0] + i);
+    return true;
+  }
 
  private:
   [[nodiscard]] std::int64_t clamp(double x, int d) const {
