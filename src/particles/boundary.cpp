@@ -182,7 +182,11 @@ bool trace(ParticleStore& s, std::size_t i, const double* x0, const double* x_ta
 // value CellIndexer::cell_of gives: the clamp to [0, n_d − 1] is applied to
 // the scaled coordinate before truncating, which commutes with it). Cloned
 // per ISA and, without FMA contraction (-ffp-contract=off for this file),
-// every clone gives the doubles of the scalar loop.
+// every clone gives the doubles of the scalar loop. The flags are 32-bit
+// words like the cells: with a byte array, the narrowest type set GCC's
+// vectorisation factor to 16 lanes of 128-bit registers (every double
+// spread over eight of them, spilled), and the kernel took 0.85 ns more per
+// particle at 10^6.
 struct Chunk {
   double* __restrict x;
   double* __restrict y;
@@ -191,7 +195,7 @@ struct Chunk {
   const double* __restrict vy;
   const double* __restrict vz;
   std::uint32_t* __restrict cell;
-  std::uint8_t* __restrict out;
+  std::uint32_t* __restrict out;
 };
 
 // kBlock: the block is part of the grid (one rank of several), so its test is needed.
@@ -210,7 +214,7 @@ template <bool kBlock>
   const double* __restrict qy = k.vy;
   const double* __restrict qz = k.vz;
   std::uint32_t* __restrict cell = k.cell;
-  std::uint8_t* __restrict out = k.out;
+  std::uint32_t* __restrict out = k.out;
   const std::uint32_t b0 = blo[0], b1 = blo[1], b2 = blo[2], n0 = bn[0], n1 = bn[1], n2 = bn[2];
 #pragma omp simd
   for (std::size_t j = 0; j < m; ++j) {
@@ -237,9 +241,9 @@ template <bool kBlock>
       jj -= b1;
       kk -= b2;
       const bool left_block = (i >= n0) | (jj >= n1) | (kk >= n2);
-      out[j] = static_cast<std::uint8_t>(static_cast<unsigned>(left_box) | (static_cast<unsigned>(left_block) << 1));
+      out[j] = static_cast<unsigned>(left_box) | (static_cast<unsigned>(left_block) << 1);
     } else {
-      out[j] = static_cast<std::uint8_t>(left_box);
+      out[j] = static_cast<unsigned>(left_box);
     }
     cell[j] = (kk * n1 + jj) * n0 + i;
   }
@@ -313,7 +317,7 @@ StreamStats stream_impl(ParticleStore& store, const core::Grid& cells, const Dom
       top[u] = static_cast<double>(cells.cells(d)) - 0.5;  // truncates to n_d − 1
     }
     constexpr std::size_t kChunk = 256;
-    std::uint8_t out[kChunk];
+    std::uint32_t out[kChunk];
     for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
       const std::size_t m = std::min(kChunk, n - i0);
       const Chunk k{px + i0, py + i0, pz + i0, qx + i0, qy + i0, qz + i0, cell + i0, out};
