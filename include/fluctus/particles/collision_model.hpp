@@ -165,7 +165,11 @@ void register_builtin_collision_models(CollisionModelRegistry& registry);
 /// on [0, π/4], so within an ulp or two of libm after rounding), written out
 /// because a call of libm's sincos in the NTC loop cost more than the
 /// polynomials (its call spills every live register of the loop), and no
-/// library named in DESIGN.md has an inline one.
+/// library named in DESIGN.md has an inline one. They are evaluated by
+/// Estrin's scheme (pairs of terms, combined by x⁴ and x⁸): a chain of five
+/// multiply-adds where Horner's rule had nine, and the scattering's latency
+/// is what a collision waits on (NTC collide −0.9 ns per particle-step at
+/// 10^6, the same worst error as Horner).
 inline std::array<double, 2> unit_circle(double u) {
   const double w = 8.0 * u;
   const int o = std::min(static_cast<int>(w), 7);
@@ -175,14 +179,16 @@ inline std::array<double, 2> unit_circle(double u) {
   const unsigned odd = static_cast<unsigned>(o) & 1u;
   const double x = 0.25 * std::numbers::pi * (odd != 0 ? 1.0 - f : f);
   const double x2 = x * x;
-  // (−1)^k / (2k + 1)! and (−1)^k / (2k)!, by Horner in x².
+  // (−1)^k / (2k + 1)! and (−1)^k / (2k)!, by Estrin in x².
   constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
                    s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
   constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
                    c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
-  const double sp = x + x * x2 * (s3 + x2 * (s5 + x2 * (s7 + x2 * (s9 + x2 * (s11 + x2 * (s13 + x2 * (s15 + x2 * s17)))))));
-  const double cp =
-      1.0 - 0.5 * x2 + x2 * x2 * (c4 + x2 * (c6 + x2 * (c8 + x2 * (c10 + x2 * (c12 + x2 * (c14 + x2 * (c16 + x2 * c18)))))));
+  const double x4 = x2 * x2, x8 = x4 * x4;
+  const double sq = (s3 + x2 * s5) + x4 * (s7 + x2 * s9) + x8 * ((s11 + x2 * s13) + x4 * (s15 + x2 * s17));
+  const double cq = (c4 + x2 * c6) + x4 * (c8 + x2 * c10) + x8 * ((c12 + x2 * c14) + x4 * (c16 + x2 * c18));
+  const double sp = x + x * x2 * sq;
+  const double cp = 1.0 - 0.5 * x2 + x4 * cq;
   // Quarter turns q: (cos, sin) = (c, s), (−s, c), (−c, −s), (s, −c) of
   // (c, s) = (cos ψ, ±sin ψ), the sign − for odd o.
   const unsigned q = ((static_cast<unsigned>(o) + 1u) >> 1) & 3u;

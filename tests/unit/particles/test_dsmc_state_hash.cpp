@@ -9,7 +9,9 @@
 // re-recorded when the azimuth's cos and sin became the octant-reduced
 // unit_circle (the same angle to within an ulp, other last bits), and again
 // when unit_circle's sin and cos became inline polynomials instead of libm's
-// sincos (within two ulps of it: other last bits). Two boxes:
+// sincos (within two ulps of it: other last bits), and when those
+// polynomials were evaluated by Estrin's scheme instead of Horner's (the
+// same worst error, other last bits). Two boxes:
 // closed specular (the benchmark's case) and a mixed one (periodic x, diffuse
 // walls along y, specular z) that sends particles across the whole box
 // through the periodic wrap.
@@ -78,7 +80,7 @@ std::uint64_t run(const DomainBoundaries& bc) {
 
 TEST(DsmcStateHash, ClosedSpecularBoxMatchesReference) {
   const std::uint64_t h = run(DomainBoundaries::all(FaceBoundary::specular()));
-  EXPECT_EQ(h, 0x134d61a47e6ddb8bull) << std::hex << "hash 0x" << h;
+  EXPECT_EQ(h, 0x29621ffc307e144full) << std::hex << "hash 0x" << h;
 }
 
 TEST(DsmcStateHash, MixedBoundariesMatchReference) {
@@ -86,7 +88,7 @@ TEST(DsmcStateHash, MixedBoundariesMatchReference) {
   bc.face[0] = {FaceBoundary::periodic(), FaceBoundary::periodic()};
   bc.face[1] = {FaceBoundary::diffuse(1.0), FaceBoundary::diffuse(2.0, {0.0, 0.0, 0.5})};
   const std::uint64_t h = run(bc);
-  EXPECT_EQ(h, 0x4bbd84ad972735aaull) << std::hex << "hash 0x" << h;
+  EXPECT_EQ(h, 0x4f812b23ded89672ull) << std::hex << "hash 0x" << h;
 }
 
 }  // namespace
