@@ -146,10 +146,9 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
         const double limit = open_uniform(w23[0]) * vr_max;
         if (vr2 < limit * limit) continue;
         const double cos_theta = 2.0 * open_uniform(w01[1]) - 1.0;
-        const double u_phi = open_uniform(w23[1]);
         double v1[3] = {vx[i], vy[i], vz[i]};
         double v2[3] = {vx[j], vy[j], vz[j]};
-        scatter_isotropic(v1, v2, cos_theta, u_phi);
+        scatter_isotropic(v1, v2, cos_theta, unit_circle_of_word(w23[1]));  // u_φ = open_uniform(w23[1])
         vx[i] = v1[0];
         vy[i] = v1[1];
         vz[i] = v1[2];

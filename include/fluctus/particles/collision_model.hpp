@@ -156,6 +156,34 @@ class CollisionModelRegistry {
 /// (IsotropicDsmc) and "shsd" (StochasticHardSpheres).
 void register_builtin_collision_models(CollisionModelRegistry& registry);
 
+namespace detail {
+/// \brief unit_circle's core: (cos φ, sin φ) of φ = (π/4)(o + f), given the
+/// octant o (0..7) and x = ψ = (π/4) f for even o, (π/4)(1 − f) for odd o.
+inline std::array<double, 2> unit_circle_octant(unsigned o, double x) {
+  const unsigned odd = o & 1u;
+  const double x2 = x * x;
+  // (−1)^k / (2k + 1)! and (−1)^k / (2k)!, by Estrin in x².
+  constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
+                   s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
+  constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
+                   c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
+  const double x4 = x2 * x2, x8 = x4 * x4;
+  const double sq = (s3 + x2 * s5) + x4 * (s7 + x2 * s9) + x8 * ((s11 + x2 * s13) + x4 * (s15 + x2 * s17));
+  const double cq = (c4 + x2 * c6) + x4 * (c8 + x2 * c10) + x8 * ((c12 + x2 * c14) + x4 * (c16 + x2 * c18));
+  const double sp = x + x * x2 * sq;
+  const double cp = 1.0 - 0.5 * x2 + x4 * cq;
+  // Quarter turns q: (cos, sin) = (c, s), (−s, c), (−c, −s), (s, −c) of
+  // (c, s) = (cos ψ, ±sin ψ), the sign − for odd o.
+  const unsigned q = ((o + 1u) >> 1) & 3u;
+  const std::uint64_t swap = 0u - static_cast<std::uint64_t>(q & 1u);  // all ones for odd q
+  const std::uint64_t cb = std::bit_cast<std::uint64_t>(cp);
+  const std::uint64_t sb = std::bit_cast<std::uint64_t>(sp) ^ (static_cast<std::uint64_t>(odd) << 63);
+  const std::uint64_t a = (cb & ~swap) | (sb & swap), b = (sb & ~swap) | (cb & swap);
+  return {std::bit_cast<double>(a ^ (static_cast<std::uint64_t>(((q + 1u) >> 1) & 1u) << 63)),
+          std::bit_cast<double>(b ^ (static_cast<std::uint64_t>(q >> 1) << 63))};
+}
+}  // namespace detail
+
 /// \brief (cos φ, sin φ) of φ = 2π u, u in [0, 1). The octant of u is split
 /// off exactly (8u − ⌊8u⌋ and 1 minus it are exact), leaving ψ in [0, π/4],
 /// and the octant's quarter turns and reflection are applied exactly, by
@@ -176,28 +204,22 @@ inline std::array<double, 2> unit_circle(double u) {
   const double f = w - o;
   // φ = (π/4)(o + f): even o, a quarter turn o/2 plus ψ = (π/4) f; odd o,
   // (o + 1)/2 quarter turns minus ψ = (π/4)(1 − f).
-  const unsigned odd = static_cast<unsigned>(o) & 1u;
-  const double x = 0.25 * std::numbers::pi * (odd != 0 ? 1.0 - f : f);
-  const double x2 = x * x;
-  // (−1)^k / (2k + 1)! and (−1)^k / (2k)!, by Estrin in x².
-  constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
-                   s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
-  constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
-                   c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
-  const double x4 = x2 * x2, x8 = x4 * x4;
-  const double sq = (s3 + x2 * s5) + x4 * (s7 + x2 * s9) + x8 * ((s11 + x2 * s13) + x4 * (s15 + x2 * s17));
-  const double cq = (c4 + x2 * c6) + x4 * (c8 + x2 * c10) + x8 * ((c12 + x2 * c14) + x4 * (c16 + x2 * c18));
-  const double sp = x + x * x2 * sq;
-  const double cp = 1.0 - 0.5 * x2 + x4 * cq;
-  // Quarter turns q: (cos, sin) = (c, s), (−s, c), (−c, −s), (s, −c) of
-  // (c, s) = (cos ψ, ±sin ψ), the sign − for odd o.
-  const unsigned q = ((static_cast<unsigned>(o) + 1u) >> 1) & 3u;
-  const std::uint64_t swap = 0u - static_cast<std::uint64_t>(q & 1u);  // all ones for odd q
-  const std::uint64_t cb = std::bit_cast<std::uint64_t>(cp);
-  const std::uint64_t sb = std::bit_cast<std::uint64_t>(sp) ^ (static_cast<std::uint64_t>(odd) << 63);
-  const std::uint64_t a = (cb & ~swap) | (sb & swap), b = (sb & ~swap) | (cb & swap);
-  return {std::bit_cast<double>(a ^ (static_cast<std::uint64_t>(((q + 1u) >> 1) & 1u) << 63)),
-          std::bit_cast<double>(b ^ (static_cast<std::uint64_t>(q >> 1) << 63))};
+  return detail::unit_circle_octant(static_cast<unsigned>(o),
+                                    0.25 * std::numbers::pi * ((static_cast<unsigned>(o) & 1u) != 0 ? 1.0 - f : f));
+}
+
+/// \brief unit_circle(u) of u = (⌊word / 2^12⌋ + 1/2) 2^-52, the open uniform
+/// of a 64-bit random word (Rng's), bit for bit: the octant is the word's top
+/// three bits and f = (k + 1/2) 2^-49 of the next 49 (k), so 1 − f is k's
+/// complement, and (π/4) f one rounding of the same product. For the NTC
+/// loop, where the conversions to and from doubles were a third of the chain
+/// ahead of the polynomials.
+inline std::array<double, 2> unit_circle_of_word(std::uint64_t word) {
+  constexpr std::uint64_t kLow49 = (std::uint64_t{1} << 49) - 1;
+  const std::uint64_t m = word >> 12;
+  const auto o = static_cast<unsigned>(m >> 49);
+  const std::uint64_t k = (m & kLow49) ^ ((std::uint64_t{0} - (o & 1u)) & kLow49);
+  return detail::unit_circle_octant(o, (static_cast<double>(k) + 0.5) * (0.25 * std::numbers::pi * 0x1p-49));
 }
 
 /// \brief Gives a pair of equal-mass particles a new relative velocity of the same
@@ -205,18 +227,24 @@ inline std::array<double, 2> unit_circle(double u) {
 /// uniform on [-1, 1] and u_φ on [0, 1) — keeping the centre-of-mass velocity:
 /// momentum and energy are conserved up to round-off (Bird 1994 §2.4).
 /// \param v1,v2 the two velocities (length/time units), overwritten
-inline void scatter_isotropic(double* v1, double* v2, double cos_theta, double u_phi) {
+/// \param phi (cos φ, sin φ) of the azimuth, unit_circle(u_φ)
+inline void scatter_isotropic(double* v1, double* v2, double cos_theta, const std::array<double, 2>& phi) {
   const double g[3] = {v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]};
   const double g_mag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   const double s2 = 1.0 - cos_theta * cos_theta;  // >= 0 for |cos θ| <= 1; the guard is for round-off
   const double sin_theta = std::sqrt(s2 > 0.0 ? s2 : 0.0);
-  const auto [cos_phi, sin_phi] = unit_circle(u_phi);
+  const auto [cos_phi, sin_phi] = phi;
   const double h[3] = {g_mag * sin_theta * cos_phi, g_mag * sin_theta * sin_phi, g_mag * cos_theta};
   for (int d = 0; d < 3; ++d) {
     const double cm = 0.5 * (v1[d] + v2[d]);
     v1[d] = cm + 0.5 * h[d];
     v2[d] = cm - 0.5 * h[d];
   }
+}
+
+/// \brief scatter_isotropic with the azimuth φ = 2π u_φ.
+inline void scatter_isotropic(double* v1, double* v2, double cos_theta, double u_phi) {
+  scatter_isotropic(v1, v2, cos_theta, unit_circle(u_phi));
 }
 
 }  // namespace fluctus::particles

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -71,6 +72,34 @@ TEST(Collision, UnitCircleMatchesCosAndSinOfTwoPiU) {
     ASSERT_NEAR(c * c + s * s, 1.0, tol) << "u " << u;
   }
   std::printf("unit_circle: worst |difference| from cos/sin(2 pi u) %.3g\n", worst);
+}
+
+// unit_circle_of_word (the NTC loop's) gives unit_circle of the word's open
+// uniform (ulp_u + 1/2) 2^-52 bit for bit: random words, and the words at and
+// next to every octant boundary and at both ends.
+TEST(Collision, UnitCircleOfWordIsUnitCircleOfItsUniform) {
+  const core::Rng rng(11);
+  std::vector<std::uint64_t> words{0, ~std::uint64_t{0}};
+  for (std::uint64_t o = 0; o < 8; ++o) {
+    const std::uint64_t b = o << 61;
+    for (const std::uint64_t d : {std::uint64_t{0}, std::uint64_t{1} << 12, (std::uint64_t{1} << 12) - 1})
+      words.push_back(b + d);
+    if (o > 0) words.push_back(b - (std::uint64_t{1} << 12));
+  }
+  for (std::uint32_t k = 0; k < 20000; ++k) {
+    std::uint64_t w01[16], w23[16];
+    const std::uint64_t id[16] = {k};
+    const std::uint32_t index[16] = {0};
+    rng.blocks(core::RngPurpose::kTest, 0, 0, id, index, 1, w01, w23);
+    words.push_back(w01[0]);
+    words.push_back(w23[0]);
+  }
+  for (const std::uint64_t w : words) {
+    const double u = (static_cast<double>(w >> 12) + 0.5) * 0x1p-52;
+    const auto a = unit_circle_of_word(w), b = unit_circle(u);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(a[0]), std::bit_cast<std::uint64_t>(b[0])) << "word " << w;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(a[1]), std::bit_cast<std::uint64_t>(b[1])) << "word " << w;
+  }
 }
 
 TEST(ScatterIsotropic, ConservesMomentumAndEnergyTo1e14) {
