@@ -87,8 +87,9 @@ set_source_files_properties(llns/collocated_rk3.cpp PROPERTIES COMPILE_OPTIONS "
 # FMA contraction, so every clone moves particles to the same doubles).
 set_source_files_properties(particles/boundary.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-ffp-contract=off")
 # The NTC sweep: sqrt need not set errno (nothing reads it), so it is a single
-# instruction with no branch to a library call; the doubles are the same.
-set_source_files_properties(particles/ntc_hard_sphere.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# instruction with no branch to a library call; no FMA contraction, so its
+# AVX-512 kernel gives the doubles of the scalar loop.
+set_source_files_properties(particles/ntc_hard_sphere.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 
 install(TARGETS fluctus EXPORT fluctusTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

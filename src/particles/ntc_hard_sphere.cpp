@@ -8,6 +8,11 @@
 #include <string>
 #include <utility>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+#include "fluctus/core/detail/rng_kernels.hpp"
 #include "fluctus/core/error.hpp"
 
 namespace fluctus::particles {
@@ -25,6 +30,149 @@ inline double open_uniform(std::uint64_t w) {
 inline std::uint32_t pick(std::uint32_t w, std::uint32_t n) {
   return static_cast<std::uint32_t>((std::uint64_t{w} * n) >> 32);
 }
+
+#if defined(__x86_64__)
+// The candidates of a chunk of cells, eight cells at a time: round r takes
+// the r-th candidate of every cell that has more than r, so the lanes of a vector are different cells, hence
+// different particles, and a cell's candidates still come in their order, each
+// seeing the velocities and v_r,max its predecessors left. Every lane does the
+// scalar loop's exactly rounded operations in the same order (no FMA
+// contraction in this file), so the velocities, v_r,max and the counts are
+// bitwise those of the scalar loop. The pairs pass lays the rounds out (each
+// round's list padded to 64); vr holds the chunk's v_r,max by local cell.
+// Returns the collisions.
+const bool kHaveAvx512 = core::detail::simd_isa_available(core::detail::SimdIsa::kAvx512);
+// The all-lanes mask of the zero-masking forms: GCC 12's unmasked forms pass
+// an undefined vector that -Wmaybe-uninitialized reports (as in core/rng.cpp).
+constexpr __mmask8 kAll = 0xFF;
+
+struct Rounds {
+  // Round r's k-th candidate (k < len[r]), at 64 r + k: its slots i | j << 32,
+  // its acceptance, cos θ and φ words, and its cell (local index).
+  const std::uint64_t* pair;
+  const std::uint64_t* w_accept;
+  const std::uint64_t* w_theta;
+  const std::uint64_t* w_phi;
+  const std::uint32_t* cell;
+  const std::uint32_t* len;
+  std::uint32_t count;
+};
+
+[[gnu::target("avx512f,avx2")]] inline __m512d open_uniform8(__m512i w) {
+  // (double(w >> 12) + 1/2) 2^-52: w >> 12 < 2^52 becomes a double exactly by
+  // its bits under the exponent of 2^52, less 2^52 (AVX-512F has no 64-bit
+  // integer conversion).
+  const __m512d two52 = _mm512_set1_pd(0x1p52);
+  const __m512i m = _mm512_or_si512(_mm512_maskz_srli_epi64(kAll, w, 12), _mm512_castpd_si512(two52));
+  return _mm512_mul_pd(_mm512_add_pd(_mm512_sub_pd(_mm512_castsi512_pd(m), two52), _mm512_set1_pd(0.5)),
+                       _mm512_set1_pd(0x1p-52));
+}
+
+// Shorthands for the polynomials (lambdas would not inherit the target).
+[[gnu::target("avx512f,avx2")]] inline __m512d c(double v) { return _mm512_set1_pd(v); }
+[[gnu::target("avx512f,avx2")]] inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
+[[gnu::target("avx512f,avx2")]] inline __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
+
+// The new velocities of one component of pairs (i, j) in the lanes of
+// `accept` (scatter_isotropic's last loop), written back.
+[[gnu::target("avx512f,avx2")]] inline void scatter_component(__m512d a, __m512d b, __m512d h, __mmask8 accept,
+                                                             __m256i i, __m256i j, double* v) {
+  const __m512d half = _mm512_set1_pd(0.5);
+  const __m512d cm = _mm512_mul_pd(half, _mm512_add_pd(a, b));
+  const __m512d dh = _mm512_mul_pd(half, h);
+  _mm512_mask_i32scatter_pd(v, accept, i, _mm512_add_pd(cm, dh), 8);
+  _mm512_mask_i32scatter_pd(v, accept, j, _mm512_sub_pd(cm, dh), 8);
+}
+
+// unit_circle_of_word, lane by lane (the same operations).
+[[gnu::target("avx512f,avx2")]] inline void unit_circle8(__m512i word, __m512d& cos_phi, __m512d& sin_phi) {
+  const __m512i low49 = _mm512_set1_epi64((std::int64_t{1} << 49) - 1);
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512i m = _mm512_maskz_srli_epi64(kAll, word, 12);
+  const __m512i o = _mm512_maskz_srli_epi64(kAll, m, 49);
+  const __m512i odd = _mm512_and_si512(o, one);
+  const __m512i k = _mm512_xor_si512(_mm512_and_si512(m, low49),
+                                     _mm512_and_si512(_mm512_sub_epi64(_mm512_setzero_si512(), odd), low49));
+  const __m512d two52 = _mm512_set1_pd(0x1p52);
+  const __m512d kd = _mm512_sub_pd(_mm512_castsi512_pd(_mm512_or_si512(k, _mm512_castpd_si512(two52))), two52);
+  const __m512d x = _mm512_mul_pd(_mm512_add_pd(kd, _mm512_set1_pd(0.5)),
+                                  _mm512_set1_pd(0.25 * std::numbers::pi * 0x1p-49));
+  const __m512d x2 = mul(x, x), x4 = mul(x2, x2), x8 = mul(x4, x4);
+  constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
+                   s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
+  constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
+                   c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
+  const __m512d sq = add(add(add(c(s3), mul(x2, c(s5))), mul(x4, add(c(s7), mul(x2, c(s9))))),
+                         mul(x8, add(add(c(s11), mul(x2, c(s13))), mul(x4, add(c(s15), mul(x2, c(s17)))))));
+  const __m512d cq = add(add(add(c(c4), mul(x2, c(c6))), mul(x4, add(c(c8), mul(x2, c(c10))))),
+                         mul(x8, add(add(c(c12), mul(x2, c(c14))), mul(x4, add(c(c16), mul(x2, c(c18)))))));
+  const __m512d sp = add(x, mul(mul(x, x2), sq));
+  const __m512d cp = add(_mm512_sub_pd(c(1.0), mul(c(0.5), x2)), mul(x4, cq));
+  const __m512i q = _mm512_and_si512(_mm512_maskz_srli_epi64(kAll, _mm512_add_epi64(o, one), 1), _mm512_set1_epi64(3));
+  const __m512i swap = _mm512_sub_epi64(_mm512_setzero_si512(), _mm512_and_si512(q, one));
+  const __m512i cb = _mm512_castpd_si512(cp);
+  const __m512i sb = _mm512_xor_si512(_mm512_castpd_si512(sp), _mm512_maskz_slli_epi64(kAll, odd, 63));
+  const __m512i a = _mm512_or_si512(_mm512_maskz_andnot_epi64(kAll, swap, cb), _mm512_and_si512(sb, swap));
+  const __m512i b = _mm512_or_si512(_mm512_maskz_andnot_epi64(kAll, swap, sb), _mm512_and_si512(cb, swap));
+  cos_phi = _mm512_castsi512_pd(_mm512_xor_si512(
+      a, _mm512_maskz_slli_epi64(kAll, _mm512_and_si512(_mm512_maskz_srli_epi64(kAll, _mm512_add_epi64(q, one), 1), one), 63)));
+  sin_phi = _mm512_castsi512_pd(_mm512_xor_si512(b, _mm512_maskz_slli_epi64(kAll, _mm512_maskz_srli_epi64(kAll, q, 1), 63)));
+}
+
+[[gnu::target("avx512f,avx2")]] std::uint64_t collide_rounds_avx512(const Rounds& rounds, double* vr, double* vx,
+                                                                   double* vy, double* vz) {
+  std::uint64_t collisions = 0;
+  const __m512d one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
+  for (std::uint32_t r = 0; r < rounds.count; ++r) {
+    const std::size_t at = std::size_t{64} * r;
+    for (std::uint32_t g = 0; g < rounds.len[r]; g += 8) {
+      const std::uint32_t lanes = std::min<std::uint32_t>(8, rounds.len[r] - g);
+      const auto valid = static_cast<__mmask8>((1u << lanes) - 1u);
+      // (The lists are padded to 64, so the loads stay inside; the lanes past
+      // the length are masked off.)
+      const __m256i lc = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rounds.cell + at + g));
+      const __m512i ij = _mm512_loadu_si512(rounds.pair + at + g);
+      const __m256i i = _mm512_maskz_cvtepi64_epi32(kAll, ij);
+      const __m256i j = _mm512_maskz_cvtepi64_epi32(kAll, _mm512_maskz_srli_epi64(kAll, ij, 32));
+      const __m512i w_accept = _mm512_loadu_si512(rounds.w_accept + at + g);
+      const __m512i w_theta = _mm512_loadu_si512(rounds.w_theta + at + g);
+      const __m512i w_phi = _mm512_loadu_si512(rounds.w_phi + at + g);
+      const __m512d xi = _mm512_mask_i32gather_pd(zero, valid, i, vx, 8);
+      const __m512d yi = _mm512_mask_i32gather_pd(zero, valid, i, vy, 8);
+      const __m512d zi = _mm512_mask_i32gather_pd(zero, valid, i, vz, 8);
+      const __m512d xj = _mm512_mask_i32gather_pd(zero, valid, j, vx, 8);
+      const __m512d yj = _mm512_mask_i32gather_pd(zero, valid, j, vy, 8);
+      const __m512d zj = _mm512_mask_i32gather_pd(zero, valid, j, vz, 8);
+      __m512d vmax = _mm512_mask_i32gather_pd(one, valid, lc, vr, 8);
+      const __m512d gx = _mm512_sub_pd(xi, xj), gy = _mm512_sub_pd(yi, yj), gz = _mm512_sub_pd(zi, zj);
+      const __m512d vr2 =
+          _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(gx, gx), _mm512_mul_pd(gy, gy)), _mm512_mul_pd(gz, gz));
+      const __m512d g_mag = _mm512_maskz_sqrt_pd(kAll, vr2);
+      const __mmask8 raise = _mm512_cmp_pd_mask(vr2, _mm512_mul_pd(vmax, vmax), _CMP_GT_OQ);
+      vmax = _mm512_mask_max_pd(vmax, raise, vmax, g_mag);
+      _mm512_mask_i32scatter_pd(vr, valid, lc, vmax, 8);
+      const __m512d limit = _mm512_mul_pd(open_uniform8(w_accept), vmax);
+      const __mmask8 accept =
+          valid & static_cast<__mmask8>(~_mm512_cmp_pd_mask(vr2, _mm512_mul_pd(limit, limit), _CMP_LT_OQ));
+      if (accept == 0) continue;
+      collisions += static_cast<std::uint64_t>(__builtin_popcount(accept));
+      // scatter_isotropic, lane by lane.
+      const __m512d cos_theta = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(2.0), open_uniform8(w_theta)), one);
+      const __m512d s2 = _mm512_sub_pd(one, _mm512_mul_pd(cos_theta, cos_theta));
+      const __m512d sin_theta = _mm512_maskz_sqrt_pd(kAll, _mm512_mask_mov_pd(zero, _mm512_cmp_pd_mask(s2, zero, _CMP_GT_OQ), s2));
+      __m512d cos_phi, sin_phi;
+      unit_circle8(w_phi, cos_phi, sin_phi);
+      const __m512d gs = _mm512_mul_pd(g_mag, sin_theta);
+      const __m512d hx = _mm512_mul_pd(gs, cos_phi), hy = _mm512_mul_pd(gs, sin_phi),
+                    hz = _mm512_mul_pd(g_mag, cos_theta);
+      scatter_component(xi, xj, hx, accept, i, j, vx);
+      scatter_component(yi, yj, hy, accept, i, j, vy);
+      scatter_component(zi, zj, hz, accept, i, j, vz);
+    }
+  }
+  return collisions;
+}
+#endif
 
 }  // namespace
 
@@ -46,8 +194,10 @@ void NtcHardSphere::set_state(std::vector<double> vr_max, std::vector<double> re
 }
 
 std::size_t NtcHardSphere::scratch_bytes() const {
-  return sizeof(std::uint32_t) * (order_.capacity() + ncand_.capacity() + block_index_.capacity()) +
-         sizeof(std::uint64_t) * (block_id_.capacity() + w01_.capacity() + w23_.capacity());
+  return sizeof(std::uint32_t) *
+             (order_.capacity() + ncand_.capacity() + block_index_.capacity() + round_len_.capacity() +
+              round_cell_.capacity()) +
+         sizeof(std::uint64_t) * (block_id_.capacity() + w01_.capacity() + w23_.capacity() + round_words_.capacity());
 }
 
 CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionContext& ctx) {
@@ -70,6 +220,24 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   // accepted ones), then the pairs cell by cell.
   constexpr std::size_t kChunk = 64, kAhead = 4;
   if (ncand_.size() < kChunk) ncand_.resize(kChunk);
+  // The velocities and ids of a cell a few ahead: the two random particles a
+  // candidate touches per cell defeat the hardware prefetcher (-0.8 ns per
+  // particle-step at 10^6).
+  const std::uint64_t* ids = std::as_const(store).id();
+  const auto prefetch_cell = [&](std::size_t c) {
+    const std::uint32_t b = store.cell_begin(c), e = store.cell_end(c) - 1;
+    for (const std::uint32_t k : {b, e}) {
+      __builtin_prefetch(vx + k, 1);
+      __builtin_prefetch(vy + k, 1);
+      __builtin_prefetch(vz + k, 1);
+      __builtin_prefetch(ids + k);
+    }
+  };
+#if defined(__x86_64__)
+  // Eight cells' candidates at once where the CPU has AVX-512 (the same
+  // states: collide_rounds_avx512); slots are 32-bit signed gather indices.
+  const bool vector_rounds = vectorised_ && kHaveAvx512 && store.size() < (std::size_t{1} << 31);
+#endif
   for (std::size_t c0 = 0; c0 < ncell; c0 += kChunk) {
     const std::size_t c1 = std::min(ncell, c0 + kChunk);
     std::size_t blocks = 0;
@@ -107,21 +275,54 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
                    w01_.data(), w23_.data());
     const std::uint64_t* w01 = w01_.data();
     const std::uint64_t* w23 = w23_.data();
-    for (std::size_t c = c0; c < c1; ++c) {
-      if (c + kAhead < ncell) {
-        // The velocities and ids of the cell kAhead on: the two random
-        // particles a candidate touches per cell defeat the hardware
-        // prefetcher (-0.8 ns per particle-step at 10^6).
-        const std::uint32_t b = store.cell_begin(c + kAhead), e = store.cell_end(c + kAhead) - 1;
-        __builtin_prefetch(vx + b, 1);
-        __builtin_prefetch(vy + b, 1);
-        __builtin_prefetch(vz + b, 1);
-        __builtin_prefetch(std::as_const(store).id() + b);
-        __builtin_prefetch(vx + e, 1);
-        __builtin_prefetch(vy + e, 1);
-        __builtin_prefetch(vz + e, 1);
-        __builtin_prefetch(std::as_const(store).id() + e);
+#if defined(__x86_64__)
+    if (vector_rounds) {
+      // The pairs pass: every candidate's two slots (the picks do not depend
+      // on the velocities), and the rounds' lists; then the rounds.
+      std::uint32_t rounds = 0;
+      for (std::size_t c = c0; c < c1; ++c) rounds = std::max(rounds, ncand_[c - c0]);
+      const std::size_t span = std::size_t{64} * rounds;
+      if (round_len_.size() < rounds) round_len_.resize(rounds);
+      if (round_cell_.size() < span) round_cell_.resize(span);
+      if (round_words_.size() < 4 * span) round_words_.resize(4 * span);
+      std::fill_n(round_len_.begin(), rounds, 0u);
+      std::uint32_t* cell = round_cell_.data();
+      std::uint64_t* pair = round_words_.data();
+      std::uint64_t* w_accept = pair + span;
+      std::uint64_t* w_theta = w_accept + span;
+      std::uint64_t* w_phi = w_theta + span;
+      std::uint32_t q = 0;
+      for (std::size_t c = c0; c < c1; ++c) {
+        if (c + kAhead < ncell) prefetch_cell(c + kAhead);
+        const std::uint32_t ncand = ncand_[c - c0];
+        if (ncand == 0) continue;
+        const std::uint32_t n = store.cell_count(c);
+        if (order_.size() < n) order_.resize(2 * n);
+        store.cell_id_order(c, order_.data());
+        for (std::uint32_t k = 0; k < ncand; ++k, ++q) {
+          const std::uint64_t w = w01[2 * q];
+          const std::uint32_t ii = pick(static_cast<std::uint32_t>(w), n);
+          std::uint32_t jj = pick(static_cast<std::uint32_t>(w >> 32), n - 1);
+          jj += static_cast<std::uint32_t>(jj >= ii);
+          const std::uint32_t at = 64 * k + round_len_[k]++;
+          pair[at] = order_[ii] | std::uint64_t{order_[jj]} << 32;
+          w_accept[at] = w23[2 * q];
+          w_theta[at] = w01[2 * q + 1];
+          w_phi[at] = w23[2 * q + 1];
+          cell[at] = static_cast<std::uint32_t>(c - c0);
+        }
+        stats.candidates += ncand;
       }
+      double vr[kChunk];
+      std::copy(vr_max_.begin() + static_cast<std::ptrdiff_t>(c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c1), vr);
+      stats.collisions += collide_rounds_avx512(
+          Rounds{pair, w_accept, w_theta, w_phi, cell, round_len_.data(), rounds}, vr, vx, vy, vz);
+      std::copy(vr, vr + (c1 - c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c0));
+      continue;
+    }
+#endif
+    for (std::size_t c = c0; c < c1; ++c) {
+      if (c + kAhead < ncell) prefetch_cell(c + kAhead);
       const std::uint32_t ncand = ncand_[c - c0];
       if (ncand == 0) continue;
       const std::uint32_t n = store.cell_count(c);

@@ -43,6 +43,10 @@ class NtcHardSphere final : public CollisionModel {
   [[nodiscard]] const std::vector<double>& remainder() const { return remainder_; }
   /// \brief Restores per-cell state (e.g. from a checkpoint); sizes must match the cells.
   void set_state(std::vector<double> vr_max, std::vector<double> remainder);
+  /// \brief Whether the sweep tests eight cells' candidates at once on a CPU
+  /// with AVX-512 (the default) or one candidate at a time. Both give bitwise
+  /// the same states; for tests and benchmarks.
+  void set_vectorised(bool on) { vectorised_ = on; }
 
  private:
   DsmcParams params_;
@@ -52,6 +56,11 @@ class NtcHardSphere final : public CollisionModel {
   // candidate counts of a chunk of cells, and its candidates' Philox counters and words.
   std::vector<std::uint32_t> order_, ncand_, block_index_;
   std::vector<std::uint64_t> block_id_, w01_, w23_;
+  // The vectorised sweep's rounds: their lengths, and per candidate its cell
+  // and four words (slots, acceptance, cos θ, φ).
+  std::vector<std::uint32_t> round_len_, round_cell_;
+  std::vector<std::uint64_t> round_words_;
+  bool vectorised_ = true;
 };
 
 }  // namespace fluctus::particles
