@@ -14,6 +14,7 @@
 
 #include "fluctus/core/detail/rng_kernels.hpp"
 #include "fluctus/core/error.hpp"
+#include "rank16_avx512.hpp"
 
 namespace fluctus::particles {
 
@@ -172,6 +173,63 @@ struct Rounds {
   }
   return collisions;
 }
+
+// Where the rounds' lists go (see Rounds).
+struct RoundsOut {
+  std::uint64_t* pair;
+  std::uint64_t* w_accept;
+  std::uint64_t* w_theta;
+  std::uint64_t* w_phi;
+  std::uint32_t* cell;
+  std::uint32_t* len;  // zeroed by the caller
+};
+
+// The pairs pass of the vectorised sweep over cells [c0, c1): every
+// candidate's two slots (the picks do not depend on the velocities) and its
+// words, laid out by rounds. A cell of up to 16 ids below 2^32 picks its
+// particles of rank ii and jj from the rank vector (rank16_low_words), with
+// no list of its slots in id order; any other takes them from cell_id_order.
+template <class Prefetch>
+[[gnu::target("avx512f,avx2")]] void lay_out_rounds_avx512(const ParticleStore& store, std::size_t c0, std::size_t c1,
+                                                          const std::uint32_t* ncand, const std::uint64_t* w01,
+                                                          const std::uint64_t* w23, std::vector<std::uint32_t>& order,
+                                                          const RoundsOut& out, const Prefetch& prefetch) {
+  const bool low_words = store.ids_below_2_32();
+  const std::uint64_t* ids = store.id();
+  std::uint32_t q = 0;
+  for (std::size_t c = c0; c < c1; ++c) {
+    prefetch(c);
+    const std::uint32_t nc = ncand[c - c0];
+    if (nc == 0) continue;
+    const std::uint32_t b = store.cell_begin(c), n = store.cell_count(c);
+    const auto put = [&](std::uint32_t k, std::uint32_t i, std::uint32_t j) {
+      const std::uint32_t at = 64 * k + out.len[k]++;
+      out.pair[at] = i | std::uint64_t{j} << 32;
+      out.w_accept[at] = w23[2 * q];
+      out.w_theta[at] = w01[2 * q + 1];
+      out.w_phi[at] = w23[2 * q + 1];
+      out.cell[at] = static_cast<std::uint32_t>(c - c0);
+    };
+    if (low_words && n <= 16) {
+      const __m512i rank = detail::rank16_low_words(ids + b, n);
+      for (std::uint32_t k = 0; k < nc; ++k, ++q) {
+        const std::uint32_t ii = pick(static_cast<std::uint32_t>(w01[2 * q]), n);
+        std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[2 * q] >> 32), n - 1);
+        jj += static_cast<std::uint32_t>(jj >= ii);
+        put(k, b + detail::lane_of_rank(rank, ii), b + detail::lane_of_rank(rank, jj));
+      }
+    } else {
+      if (order.size() < n) order.resize(2 * n);
+      store.cell_id_order(c, order.data());
+      for (std::uint32_t k = 0; k < nc; ++k, ++q) {
+        const std::uint32_t ii = pick(static_cast<std::uint32_t>(w01[2 * q]), n);
+        std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[2 * q] >> 32), n - 1);
+        jj += static_cast<std::uint32_t>(jj >= ii);
+        put(k, order[ii], order[jj]);
+      }
+    }
+  }
+}
 #endif
 
 }  // namespace
@@ -217,7 +275,8 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   // first every cell's candidate count (and the remainder carried on), then
   // the Philox blocks of all the chunk's candidates in one vectorised call
   // (both blocks of every candidate: cheaper than a scalar call for the
-  // accepted ones), then the pairs cell by cell.
+  // accepted ones), then the pairs: cell by cell, or, on a CPU with AVX-512,
+  // laid out by rounds and tested eight cells at a time (the same states).
   constexpr std::size_t kChunk = 64, kAhead = 4;
   if (ncand_.size() < kChunk) ncand_.resize(kChunk);
   // The velocities and ids of a cell a few ahead: the two random particles a
@@ -291,28 +350,11 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
       std::uint64_t* w_accept = pair + span;
       std::uint64_t* w_theta = w_accept + span;
       std::uint64_t* w_phi = w_theta + span;
-      std::uint32_t q = 0;
-      for (std::size_t c = c0; c < c1; ++c) {
-        if (c + kAhead < ncell) prefetch_cell(c + kAhead);
-        const std::uint32_t ncand = ncand_[c - c0];
-        if (ncand == 0) continue;
-        const std::uint32_t n = store.cell_count(c);
-        if (order_.size() < n) order_.resize(2 * n);
-        store.cell_id_order(c, order_.data());
-        for (std::uint32_t k = 0; k < ncand; ++k, ++q) {
-          const std::uint64_t w = w01[2 * q];
-          const std::uint32_t ii = pick(static_cast<std::uint32_t>(w), n);
-          std::uint32_t jj = pick(static_cast<std::uint32_t>(w >> 32), n - 1);
-          jj += static_cast<std::uint32_t>(jj >= ii);
-          const std::uint32_t at = 64 * k + round_len_[k]++;
-          pair[at] = order_[ii] | std::uint64_t{order_[jj]} << 32;
-          w_accept[at] = w23[2 * q];
-          w_theta[at] = w01[2 * q + 1];
-          w_phi[at] = w23[2 * q + 1];
-          cell[at] = static_cast<std::uint32_t>(c - c0);
-        }
-        stats.candidates += ncand;
-      }
+      lay_out_rounds_avx512(store, c0, c1, ncand_.data(), w01, w23, order_,
+                            RoundsOut{pair, w_accept, w_theta, w_phi, cell, round_len_.data()}, [&](std::size_t c) {
+                              if (c + kAhead < ncell) prefetch_cell(c + kAhead);
+                            });
+      for (std::size_t c = c0; c < c1; ++c) stats.candidates += ncand_[c - c0];
       double vr[kChunk];
       std::copy(vr_max_.begin() + static_cast<std::ptrdiff_t>(c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c1), vr);
       stats.collisions += collide_rounds_avx512(

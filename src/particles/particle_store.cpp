@@ -14,6 +14,7 @@
 #endif
 
 #include "fluctus/core/error.hpp"
+#include "rank16_avx512.hpp"
 
 namespace fluctus::particles {
 
@@ -414,28 +415,13 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void rank_small_low
 }
 
 #if defined(__x86_64__)
-// rank_small_low_words for n <= 16 with AVX-512 intrinsics: the cell's ids
-// go straight from the store into one vector (a masked load reads nothing
-// past the cell), where the generic version writes them to a pad that it
-// then reloads as a vector (a load the stores cannot forward to, so it waits
-// for them). The ranks leave by one vector store (a masked scatter to
-// order[] measured the same).
+// rank_small_low_words for n <= 16 with AVX-512 intrinsics (rank16_low_words).
+// The ranks leave by one vector store (a masked scatter to order[] measured
+// the same).
 __attribute__((target("avx512f"))) void rank16_low_words_avx512(const std::uint64_t* id, std::uint32_t n,
                                                                std::uint32_t b, std::uint32_t* order) {
-  const auto valid = static_cast<__mmask16>((1u << n) - 1u);
-  const __m512i lo = _mm512_maskz_loadu_epi64(static_cast<__mmask8>(valid & 0xFFu), id);
-  const __m512i hi = _mm512_maskz_loadu_epi64(static_cast<__mmask8>(valid >> 8), id + 8);
-  // The low 32-bit word of each of the 16 ids (little-endian: the even words).
-  const __m512i keys = _mm512_permutex2var_epi32(
-      lo, _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30), hi);
-  const __m512i one = _mm512_set1_epi32(1);
-  __m512i rank = _mm512_setzero_si512();
-  for (std::uint32_t j = 0; j < n; ++j) {
-    const __m512i bj = _mm512_set1_epi32(static_cast<int>(static_cast<std::uint32_t>(id[j])));
-    rank = _mm512_mask_add_epi32(rank, _mm512_cmplt_epu32_mask(bj, keys), rank, one);  // +1 where id[j] is below
-  }
   alignas(64) std::uint32_t r[16];
-  _mm512_store_si512(r, rank);
+  _mm512_store_si512(r, detail::rank16_low_words(id, n));
   for (std::uint32_t k = 0; k < n; ++k) order[r[k]] = b + k;
 }
 const bool kHaveAvx512 = [] {
@@ -483,7 +469,7 @@ void ParticleStore::cell_id_order(std::size_t c, std::uint32_t* order) const {
   // Cells of more than 32 (rare at the usual 10-20 per cell) sort their slots.
   const std::uint32_t b = offsets_[c], n = offsets_[c + 1] - b;
   if (n <= kRankBlock) {
-    detail::rank_ids(id_.data() + b, n, b, order, ids_below_2_32_, true);
+    detail::rank_ids(id_.data() + b, n, b, order, ids_below_2_32(), true);
     return;
   }
   for (std::uint32_t k = 0; k < n; ++k) order[k] = b + k;

@@ -138,6 +138,9 @@ class ParticleStore {
     id_[i] = id;
     ids_below_2_32_ = ids_below_2_32_ && (id >> 32) == 0;
   }
+  /// \brief Whether every id is below 2^32 (as the last sort found, and kept
+  /// by add and set_id; false once id() was taken for writing since).
+  [[nodiscard]] bool ids_below_2_32() const { return ids_below_2_32_ && ids_checked_; }
   [[nodiscard]] std::uint8_t* species() { return species_.data(); }
   [[nodiscard]] const std::uint8_t* species() const { return species_.data(); }
 

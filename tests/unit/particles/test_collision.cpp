@@ -12,13 +12,17 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <memory>
+#include <tuple>
 #include <numbers>
 #include <vector>
 
+#include "fluctus/core/detail/rng_kernels.hpp"
 #include "fluctus/core/error.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/collision_model.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
 
 namespace fluctus::particles {
@@ -99,6 +103,72 @@ TEST(Collision, UnitCircleOfWordIsUnitCircleOfItsUniform) {
     const auto a = unit_circle_of_word(w), b = unit_circle(u);
     ASSERT_EQ(std::bit_cast<std::uint64_t>(a[0]), std::bit_cast<std::uint64_t>(b[0])) << "word " << w;
     ASSERT_EQ(std::bit_cast<std::uint64_t>(a[1]), std::bit_cast<std::uint64_t>(b[1])) << "word " << w;
+  }
+}
+
+// The vectorised NTC sweep (AVX-512: eight cells' candidates at once) gives
+// bitwise the scalar sweep's states, v_r,max, remainders and counts: cells
+// of 0 to ~50 particles (the rank vector, the 32-id kernel and the sort of
+// a big cell), v_r,max raised from a low start, and ids below and above 2^32.
+TEST(NtcHardSphere, VectorisedSweepGivesTheScalarStates) {
+  if (!core::detail::simd_isa_available(core::detail::SimdIsa::kAvx512)) GTEST_SKIP() << "no AVX-512 here";
+  for (const std::uint64_t first_id : {std::uint64_t{1000}, std::uint64_t{7} << 32}) {
+    const core::Grid cells({6, 5, 4}, {6.0, 5.0, 4.0});
+    DsmcParams p;
+    p.n_eff = 0.02;
+    p.vr_max_init = 0.5;
+    const core::Rng rng(17);
+    const auto run = [&](bool vectorised) {
+      auto model = std::make_unique<NtcHardSphere>(p, cells);
+      NtcHardSphere* ntc = model.get();
+      ntc->set_vectorised(vectorised);
+      auto dsmc = std::make_unique<Dsmc>(cells, DomainBoundaries::all(FaceBoundary::specular()), p,
+                                         std::move(model), rng);
+      MaxwellianInit init;
+      init.particles_per_cell = 12.0;
+      init.first_id = first_id;
+      init_maxwellian(dsmc->store(), cells, init, p.mass, rng);
+      // Crowd two corners: ~50 and ~25 particles in a cell.
+      for (std::uint64_t k = 0; k < 60; ++k)
+        dsmc->store().add({0.1 + 0.01 * static_cast<double>(k % 7), 0.5, 0.5 + 0.001 * static_cast<double>(k)},
+                          {0.3 * std::sin(static_cast<double>(k)), 0.2, -0.1 * static_cast<double>(k % 5)},
+                          first_id + 100000 + k);
+      std::uint64_t candidates = 0, collisions = 0;
+      std::uint32_t most = 0;  // the largest cell the sweep saw
+      for (int step = 0; step < 25; ++step) {
+        dsmc->stream(0.3);
+        dsmc->sort();
+        for (std::size_t c = 0; c < dsmc->store().num_cells(); ++c) most = std::max(most, dsmc->store().cell_count(c));
+        const CollisionStats st = dsmc->collide(0.3);
+        dsmc->set_step_count(dsmc->step_count() + 1);
+        candidates += st.candidates;
+        collisions += st.collisions;
+      }
+      return std::make_tuple(std::move(dsmc), ntc, candidates, collisions, most);
+    };
+    const auto [a, na, ca, ka, most] = run(false);
+    const auto [b, nb, cb, kb, most_b] = run(true);
+    EXPECT_GT(ka, 1000u);
+    EXPECT_EQ(ca, cb);
+    EXPECT_EQ(ka, kb);
+    const ParticleStore& sa = a->store();
+    const ParticleStore& sb = b->store();
+    ASSERT_EQ(sa.size(), sb.size());
+    for (std::size_t i = 0; i < sa.size(); ++i) {
+      ASSERT_EQ(sa.id()[i], sb.id()[i]) << "slot " << i;
+      for (int d = 0; d < 3; ++d) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(sa.x(d)[i]), std::bit_cast<std::uint64_t>(sb.x(d)[i])) << "slot " << i;
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(sa.v(d)[i]), std::bit_cast<std::uint64_t>(sb.v(d)[i])) << "slot " << i;
+      }
+    }
+    for (std::size_t c = 0; c < na->vr_max().size(); ++c) {
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(na->vr_max()[c]), std::bit_cast<std::uint64_t>(nb->vr_max()[c]));
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(na->remainder()[c]), std::bit_cast<std::uint64_t>(nb->remainder()[c]));
+    }
+    EXPECT_GT(most, 32u);
+    std::printf("[ntc] ids from %llu: %llu candidates, %llu collisions, largest cell %u, bitwise equal\n",
+                static_cast<unsigned long long>(first_id), static_cast<unsigned long long>(ca),
+                static_cast<unsigned long long>(ka), most);
   }
 }
 
