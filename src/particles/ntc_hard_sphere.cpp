@@ -39,8 +39,8 @@ inline std::uint32_t pick(std::uint32_t w, std::uint32_t n) {
 // seeing the velocities and v_r,max its predecessors left. Every lane does the
 // scalar loop's exactly rounded operations in the same order (no FMA
 // contraction in this file), so the velocities, v_r,max and the counts are
-// bitwise those of the scalar loop. The pairs pass lays the rounds out (each
-// round's list padded to 64); vr holds the chunk's v_r,max by local cell.
+// bitwise those of the scalar loop. The pairs pass lays the rounds out; vr
+// holds the chunk's v_r,max by local cell.
 // Returns the collisions.
 const bool kHaveAvx512 = core::detail::simd_isa_available(core::detail::SimdIsa::kAvx512);
 // The all-lanes mask of the zero-masking forms: GCC 12's unmasked forms pass
@@ -48,13 +48,15 @@ const bool kHaveAvx512 = core::detail::simd_isa_available(core::detail::SimdIsa:
 constexpr __mmask8 kAll = 0xFF;
 
 struct Rounds {
-  // Round r's k-th candidate (k < len[r]), at 64 r + k: its slots i | j << 32,
-  // its acceptance, cos θ and φ words, and its cell (local index).
+  // Round r's k-th candidate (k < len[r]), at start[r] + k: its slots i | j << 32,
+  // its acceptance, cos θ and φ words, and its cell (local index). The lists
+  // follow each other, with 8 entries to spare at the end.
   const std::uint64_t* pair;
   const std::uint64_t* w_accept;
   const std::uint64_t* w_theta;
   const std::uint64_t* w_phi;
   const std::uint32_t* cell;
+  const std::uint32_t* start;
   const std::uint32_t* len;
   std::uint32_t count;
 };
@@ -125,12 +127,12 @@ struct Rounds {
   std::uint64_t collisions = 0;
   const __m512d one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
   for (std::uint32_t r = 0; r < rounds.count; ++r) {
-    const std::size_t at = std::size_t{64} * r;
+    const std::size_t at = rounds.start[r];
     for (std::uint32_t g = 0; g < rounds.len[r]; g += 8) {
       const std::uint32_t lanes = std::min<std::uint32_t>(8, rounds.len[r] - g);
       const auto valid = static_cast<__mmask8>((1u << lanes) - 1u);
-      // (The lists are padded to 64, so the loads stay inside; the lanes past
-      // the length are masked off.)
+      // (The loads may read the next round's first entries, or the 8 spare
+      // ones past the last: those lanes are masked off.)
       const __m256i lc = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rounds.cell + at + g));
       const __m512i ij = _mm512_loadu_si512(rounds.pair + at + g);
       const __m256i i = _mm512_maskz_cvtepi64_epi32(kAll, ij);
@@ -181,6 +183,7 @@ struct RoundsOut {
   std::uint64_t* w_theta;
   std::uint64_t* w_phi;
   std::uint32_t* cell;
+  const std::uint32_t* start;
   std::uint32_t* len;  // zeroed by the caller
 };
 
@@ -203,7 +206,7 @@ template <class Prefetch>
     if (nc == 0) continue;
     const std::uint32_t b = store.cell_begin(c), n = store.cell_count(c);
     const auto put = [&](std::uint32_t k, std::uint32_t i, std::uint32_t j) {
-      const std::uint32_t at = 64 * k + out.len[k]++;
+      const std::uint32_t at = out.start[k] + out.len[k]++;
       out.pair[at] = i | std::uint64_t{j} << 32;
       out.w_accept[at] = w23[2 * q];
       out.w_theta[at] = w01[2 * q + 1];
@@ -254,7 +257,7 @@ void NtcHardSphere::set_state(std::vector<double> vr_max, std::vector<double> re
 std::size_t NtcHardSphere::scratch_bytes() const {
   return sizeof(std::uint32_t) *
              (order_.capacity() + ncand_.capacity() + block_index_.capacity() + round_len_.capacity() +
-              round_cell_.capacity()) +
+              round_start_.capacity() + round_cell_.capacity()) +
          sizeof(std::uint64_t) * (block_id_.capacity() + w01_.capacity() + w23_.capacity() + round_words_.capacity());
 }
 
@@ -338,27 +341,49 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
     if (vector_rounds) {
       // The pairs pass: every candidate's two slots (the picks do not depend
       // on the velocities), and the rounds' lists; then the rounds.
+      // Round r has as many candidates as the chunk has cells with more than r:
+      // a count of the cells by candidates (round_len_[r]: exactly r + 1),
+      // summed from the last round down, gives the lengths, and their sums
+      // the rounds' starts (round_len_ is then refilled by the pairs pass).
       std::uint32_t rounds = 0;
       for (std::size_t c = c0; c < c1; ++c) rounds = std::max(rounds, ncand_[c - c0]);
-      const std::size_t span = std::size_t{64} * rounds;
-      if (round_len_.size() < rounds) round_len_.resize(rounds);
-      if (round_cell_.size() < span) round_cell_.resize(span);
-      if (round_words_.size() < 4 * span) round_words_.resize(4 * span);
+      if (round_len_.size() < rounds) {
+        round_len_.resize(rounds);
+        round_start_.resize(rounds);
+      }
       std::fill_n(round_len_.begin(), rounds, 0u);
+      for (std::size_t c = c0; c < c1; ++c)
+        if (ncand_[c - c0] > 0) ++round_len_[ncand_[c - c0] - 1];
+      for (std::uint32_t r = rounds; r-- > 1;) round_len_[r - 1] += round_len_[r];
+      std::uint32_t span = 0;
+      for (std::uint32_t r = 0; r < rounds; ++r) {
+        round_start_[r] = span;
+        span += round_len_[r];
+      }
+      span += 8;  // spare entries for the kernel's last loads
+      std::fill_n(round_len_.begin(), rounds, 0u);
+      if (round_cell_.size() < span) {
+        round_cell_.reserve(span);  // exactly, not doubled
+        round_cell_.resize(span);
+        round_words_.reserve(std::size_t{4} * span);
+        round_words_.resize(std::size_t{4} * span);
+      }
       std::uint32_t* cell = round_cell_.data();
       std::uint64_t* pair = round_words_.data();
       std::uint64_t* w_accept = pair + span;
       std::uint64_t* w_theta = w_accept + span;
       std::uint64_t* w_phi = w_theta + span;
       lay_out_rounds_avx512(store, c0, c1, ncand_.data(), w01, w23, order_,
-                            RoundsOut{pair, w_accept, w_theta, w_phi, cell, round_len_.data()}, [&](std::size_t c) {
+                            RoundsOut{pair, w_accept, w_theta, w_phi, cell, round_start_.data(), round_len_.data()},
+                            [&](std::size_t c) {
                               if (c + kAhead < ncell) prefetch_cell(c + kAhead);
                             });
       for (std::size_t c = c0; c < c1; ++c) stats.candidates += ncand_[c - c0];
       double vr[kChunk];
       std::copy(vr_max_.begin() + static_cast<std::ptrdiff_t>(c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c1), vr);
       stats.collisions += collide_rounds_avx512(
-          Rounds{pair, w_accept, w_theta, w_phi, cell, round_len_.data(), rounds}, vr, vx, vy, vz);
+          Rounds{pair, w_accept, w_theta, w_phi, cell, round_start_.data(), round_len_.data(), rounds}, vr, vx, vy,
+          vz);
       std::copy(vr, vr + (c1 - c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c0));
       continue;
     }

@@ -56,9 +56,9 @@ class NtcHardSphere final : public CollisionModel {
   // candidate counts of a chunk of cells, and its candidates' Philox counters and words.
   std::vector<std::uint32_t> order_, ncand_, block_index_;
   std::vector<std::uint64_t> block_id_, w01_, w23_;
-  // The vectorised sweep's rounds: their lengths, and per candidate its cell
-  // and four words (slots, acceptance, cos θ, φ).
-  std::vector<std::uint32_t> round_len_, round_cell_;
+  // The vectorised sweep's rounds: their lengths and starts, and per
+  // candidate its cell and four words (slots, acceptance, cos θ, φ).
+  std::vector<std::uint32_t> round_len_, round_start_, round_cell_;
   std::vector<std::uint64_t> round_words_;
   bool vectorised_ = true;
 };
