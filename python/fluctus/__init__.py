@@ -28,6 +28,7 @@ from .reader import (
     read_attributes,
     read_deck,
     read_field,
+    read_particles,
     read_series,
     steps,
 )

@@ -49,6 +49,7 @@ __all__ = [
     "read_attributes",
     "read_deck",
     "read_series",
+    "read_particles",
 ]
 
 #: Value of the root attribute ``software`` in every file fluctus writes.
@@ -287,6 +288,36 @@ def coordinates(shape: tuple[int, ...], meta: dict[str, Any]) -> list[np.ndarray
 # Time series
 
 
+def read_particles(source: Any, step: int | None = None, species: str = "gas") -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Reads the particles of a snapshot file ``<name>_particles_<step>.h5``.
+
+    Returns ``(columns, meta)``: ``columns`` maps ``x``, ``y``, ``z`` (length
+    units), ``vx``, ``vy``, ``vz`` (length/time), ``id`` and ``species`` to
+    numpy arrays with one value per particle (in rank order); ``meta`` holds
+    the group's attributes (``mass``, ``n_eff``, ``layout``), the iteration's
+    ``time``, and ``step``, ``path``, ``rankCounts``.
+    """
+    with _open(source) as f:
+        path = _filename(f)
+        it = _iteration(f, step)
+        group = f"/data/{it}/particles/{species}"
+        if group not in f:
+            raise MissingDataError(path, f"no particle group {group} (not a particle snapshot?)")
+        g = f[group]
+        names = ("x", "y", "z", "vx", "vy", "vz", "id", "species")
+        missing = [n for n in names if n not in g]
+        if missing:
+            raise MissingDataError(path, f"particle group {group} lacks {missing}")
+        columns = {n: g[n][()] for n in names}
+        meta: dict[str, Any] = {k: _decode(v) for k, v in g.attrs.items()}
+        meta.update({k: _decode(v) for k, v in f[f"/data/{it}"].attrs.items()})
+        meta.update(step=it, path=path, rankCounts=np.asarray(g["x"].attrs.get("rankCounts", [len(columns["x"])])))
+    sizes = {n: len(c) for n, c in columns.items()}
+    if len(set(sizes.values())) != 1:
+        raise FluctusError(path, f"particle columns of different lengths: {sizes}")
+    return columns, meta
+
+
 def _series_group(f: h5py.File, group: str | None) -> str:
     if group is not None:
         if group not in f:
@@ -336,6 +367,7 @@ def read_series(source: Any, group: str | None = None) -> dict[str, np.ndarray]:
 # Run directories
 
 _FIELD_RE = re.compile(r"^(?P<prefix>.+)_(?P<step>\d{8,})\.h5$")
+_PARTICLES_RE = re.compile(r"^(?P<prefix>.+)_particles_(?P<step>\d{8,})\.h5$")
 _FAULT_RE = re.compile(r"^(?P<prefix>.+)_(?P<step>\d{8,})_fault\.h5$")
 _CHECKPOINT_RE = re.compile(r"^checkpoint_(?P<step>\d{8,})\.h5$")
 _DIAGNOSTICS_SUFFIX = "_diagnostics.h5"
@@ -350,7 +382,9 @@ class Run:
     ``steps`` and ``field_files`` (the field files ``<name>_<step:08d>.h5``),
     ``diagnostics`` (``<name>_diagnostics.h5`` or ``None``),
     ``checkpoint_steps`` and ``checkpoints`` (complete ``checkpoint_*.h5``;
-    ``.part`` files are ignored), ``faults`` (``<name>_<step>_fault.h5``).
+    ``.part`` files are ignored), ``faults`` (``<name>_<step>_fault.h5``),
+    ``particle_steps`` and ``particle_files`` (the particle snapshots
+    ``<name>_particles_<step>.h5`` of ``particles.snapshots``).
     """
 
     def __init__(self, directory: str | os.PathLike[str], name: str | None = None) -> None:
@@ -361,7 +395,8 @@ class Run:
         entries = sorted(p.name for p in d.iterdir() if p.is_file())
         if name is None:
             diag = [e[: -len(_DIAGNOSTICS_SUFFIX)] for e in entries if e.endswith(_DIAGNOSTICS_SUFFIX)]
-            prefixes = sorted({m["prefix"] for e in entries if (m := _FIELD_RE.match(e)) and m["prefix"] != "checkpoint"})
+            prefixes = sorted({m["prefix"] for e in entries
+                               if (m := _FIELD_RE.match(e)) and m["prefix"] != "checkpoint" and not _PARTICLES_RE.match(e)})
             candidates = sorted(set(diag) | set(prefixes))
             if len(candidates) > 1:
                 raise FluctusError(d, f"holds the output of several runs {candidates}: pass name=")
@@ -373,8 +408,11 @@ class Run:
         fields_by_step: dict[int, Path] = {}
         faults: dict[int, Path] = {}
         checkpoints: dict[int, Path] = {}
+        particles: dict[int, Path] = {}
         for e in entries:
-            if (m := _CHECKPOINT_RE.match(e)):
+            if (m := _PARTICLES_RE.match(e)) and m["prefix"] == name:
+                particles[int(m["step"])] = d / e
+            elif (m := _CHECKPOINT_RE.match(e)):
                 checkpoints[int(m["step"])] = d / e
             elif (m := _FAULT_RE.match(e)) and m["prefix"] == name:
                 faults[int(m["step"])] = d / e
@@ -385,6 +423,8 @@ class Run:
         self.checkpoint_steps = sorted(checkpoints)
         self.checkpoints = [checkpoints[s] for s in self.checkpoint_steps]
         self.faults = [faults[s] for s in sorted(faults)]
+        self.particle_steps = sorted(particles)
+        self.particle_files = [particles[s] for s in self.particle_steps]
         diag = d / f"{name}{_DIAGNOSTICS_SUFFIX}" if name else None
         self.diagnostics = diag if diag is not None and diag.is_file() else None
 
