@@ -6,7 +6,8 @@
 Writes a small noise-probe deck into WORK_DIR, runs it through the driver (one
 rank, no mpirun), then reads every kind of file it wrote with the package and
 checks them against the deck and against the exact statistics of the noise
-probe. Plain Python (no pytest): prints each failure and "N passed, M failed"
+probe; and a small particle deck with snapshots, read back by read_particles
+and listed by open_run. Plain Python (no pytest): prints each failure and "N passed, M failed"
 last, and exits non-zero on any failure. PYTHONPATH must reach python/ (CTest
 sets it); MPLBACKEND=Agg is not needed but harmless.
 """
@@ -364,6 +365,62 @@ def check_errors():
     assert issubclass(fluctus.NotFluctusFileError, fluctus.FluctusError)
 
 
+PARTICLE_DECK = """
+[run]
+name = "gas"
+steps = 10
+dt = 0.0
+seed = 5
+
+[grid]
+cells = [4, 4, 2]
+length = [4.0, 4.0, 2.0]
+periodic = [true, true, true]
+
+[output]
+dir = "{out}"
+every = 5
+checkpoint_every = 0
+diagnostics_every = 5
+
+[particles]
+collision_model = "dsmc"
+density = 0.1125395395196383
+particles_per_cell = 5
+temperature = 1.0
+dt_over_tau = 0.2
+snapshots = true
+"""
+
+
+def check_particle_snapshots():
+    """A particle run with snapshots: open_run lists them apart from the field
+    files (one run, not two), and read_particles gives every particle."""
+    work = ctx.work / "particles"
+    work.mkdir(exist_ok=True)
+    out = work / "out"
+    deck = work / "gas.toml"
+    deck.write_text(PARTICLE_DECK.format(out=out))
+    r = subprocess.run([str(ctx.binary), "run", str(deck)], cwd=work, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, f"driver exited {r.returncode}:\n{r.stdout}\n{r.stderr}"
+    run = fluctus.open_run(out)
+    assert run.name == "gas", run.name
+    assert run.steps == [0, 5, 10] and run.particle_steps == [0, 5, 10], (run.steps, run.particle_steps)
+    assert all(p.name == f"gas_particles_{s:08d}.h5" for s, p in zip(run.particle_steps, run.particle_files))
+    count = fluctus.read_series(run.diagnostics)["particles.count"]
+    for step, path in zip(run.particle_steps, run.particle_files):
+        col, meta = fluctus.read_particles(path)
+        n = len(col["x"])
+        assert n == 160 and int(count[run.particle_steps.index(step)]) == n, (n, count)
+        assert meta["step"] == step and meta["mass"] == 1.0 and list(meta["rankCounts"]) == [n], meta
+        for axis, length in zip("xyz", (4.0, 4.0, 2.0)):
+            assert (col[axis] >= 0).all() and (col[axis] < length).all(), axis
+        assert len(np.unique(col["id"])) == n
+        assert np.isfinite(col["vx"]).all() and (col["species"] == 0).all()
+    expect_raises(fluctus.MissingDataError, lambda: fluctus.read_particles(run.field_files[0]),
+                  str(run.field_files[0]), "no particle group")
+
+
 CHECKS = [
     check_run_listing,
     check_field_shape_and_metadata,
@@ -373,6 +430,7 @@ CHECKS = [
     check_noise_variance,
     check_plot,
     check_errors,
+    check_particle_snapshots,
 ]
 
 
