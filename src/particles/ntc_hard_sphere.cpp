@@ -21,9 +21,20 @@ namespace fluctus::particles {
 namespace {
 
 // Rng's open uniform of a 64-bit word, {1, 3, ..., 2^53 - 1} / 2^53 (the same
-// value Rng::uniform gives for these bits).
+// value Rng::uniform gives for these bits), for F = double and U = uint64_t,
+// or GCC vectors of them (the AVX-512 rounds): w >> 12 < 2^52 becomes a
+// double exactly by its bits under the exponent of 2^52, less 2^52.
+// (Written to `u`: a vector returned by a function without the AVX-512
+// target would change the ABI.)
+template <class F, class U>
+[[gnu::always_inline]] inline void open_uniform_to(const U& w, F& u) {
+  constexpr std::uint64_t kTwo52 = 0x4330000000000000;  // 2^52's bits
+  u = ((__builtin_bit_cast(F, (w >> 12) | kTwo52) - 0x1p52) + 0.5) * 0x1p-52;
+}
 inline double open_uniform(std::uint64_t w) {
-  return (static_cast<double>(w >> 12) + 0.5) * 0x1p-52;
+  double u;
+  open_uniform_to(w, u);
+  return u;
 }
 
 // Lemire's multiply-shift: a 32-bit word to an index in [0, n); the bias is
@@ -33,15 +44,6 @@ inline std::uint32_t pick(std::uint32_t w, std::uint32_t n) {
 }
 
 #if defined(__x86_64__)
-// The candidates of a chunk of cells, eight cells at a time: round r takes
-// the r-th candidate of every cell that has more than r, so the lanes of a vector are different cells, hence
-// different particles, and a cell's candidates still come in their order, each
-// seeing the velocities and v_r,max its predecessors left. Every lane does the
-// scalar loop's exactly rounded operations in the same order (no FMA
-// contraction in this file), so the velocities, v_r,max and the counts are
-// bitwise those of the scalar loop. The pairs pass lays the rounds out; vr
-// holds the chunk's v_r,max by local cell.
-// Returns the collisions.
 const bool kHaveAvx512 = core::detail::simd_isa_available(core::detail::SimdIsa::kAvx512);
 // The all-lanes mask of the zero-masking forms: GCC 12's unmasked forms pass
 // an undefined vector that -Wmaybe-uninitialized reports (as in core/rng.cpp).
@@ -61,20 +63,10 @@ struct Rounds {
   std::uint32_t count;
 };
 
-[[gnu::target("avx512f,avx2")]] inline __m512d open_uniform8(__m512i w) {
-  // (double(w >> 12) + 1/2) 2^-52: w >> 12 < 2^52 becomes a double exactly by
-  // its bits under the exponent of 2^52, less 2^52 (AVX-512F has no 64-bit
-  // integer conversion).
-  const __m512d two52 = _mm512_set1_pd(0x1p52);
-  const __m512i m = _mm512_or_si512(_mm512_maskz_srli_epi64(kAll, w, 12), _mm512_castpd_si512(two52));
-  return _mm512_mul_pd(_mm512_add_pd(_mm512_sub_pd(_mm512_castsi512_pd(m), two52), _mm512_set1_pd(0.5)),
-                       _mm512_set1_pd(0x1p-52));
-}
-
-// Shorthands for the polynomials (lambdas would not inherit the target).
-[[gnu::target("avx512f,avx2")]] inline __m512d c(double v) { return _mm512_set1_pd(v); }
-[[gnu::target("avx512f,avx2")]] inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
-[[gnu::target("avx512f,avx2")]] inline __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
+// Eight doubles and eight unsigned 64-bit words as GCC vectors (their
+// arithmetic is AVX-512's in the functions below).
+using F64x8 = double __attribute__((vector_size(64)));
+using U64x8 = std::uint64_t __attribute__((vector_size(64)));
 
 // The new velocities of one component of pairs (i, j) in the lanes of
 // `accept` (scatter_isotropic's last loop), written back.
@@ -87,41 +79,15 @@ struct Rounds {
   _mm512_mask_i32scatter_pd(v, accept, j, _mm512_sub_pd(cm, dh), 8);
 }
 
-// unit_circle_of_word, lane by lane (the same operations).
-[[gnu::target("avx512f,avx2")]] inline void unit_circle8(__m512i word, __m512d& cos_phi, __m512d& sin_phi) {
-  const __m512i low49 = _mm512_set1_epi64((std::int64_t{1} << 49) - 1);
-  const __m512i one = _mm512_set1_epi64(1);
-  const __m512i m = _mm512_maskz_srli_epi64(kAll, word, 12);
-  const __m512i o = _mm512_maskz_srli_epi64(kAll, m, 49);
-  const __m512i odd = _mm512_and_si512(o, one);
-  const __m512i k = _mm512_xor_si512(_mm512_and_si512(m, low49),
-                                     _mm512_and_si512(_mm512_sub_epi64(_mm512_setzero_si512(), odd), low49));
-  const __m512d two52 = _mm512_set1_pd(0x1p52);
-  const __m512d kd = _mm512_sub_pd(_mm512_castsi512_pd(_mm512_or_si512(k, _mm512_castpd_si512(two52))), two52);
-  const __m512d x = _mm512_mul_pd(_mm512_add_pd(kd, _mm512_set1_pd(0.5)),
-                                  _mm512_set1_pd(0.25 * std::numbers::pi * 0x1p-49));
-  const __m512d x2 = mul(x, x), x4 = mul(x2, x2), x8 = mul(x4, x4);
-  constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
-                   s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
-  constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
-                   c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
-  const __m512d sq = add(add(add(c(s3), mul(x2, c(s5))), mul(x4, add(c(s7), mul(x2, c(s9))))),
-                         mul(x8, add(add(c(s11), mul(x2, c(s13))), mul(x4, add(c(s15), mul(x2, c(s17)))))));
-  const __m512d cq = add(add(add(c(c4), mul(x2, c(c6))), mul(x4, add(c(c8), mul(x2, c(c10))))),
-                         mul(x8, add(add(c(c12), mul(x2, c(c14))), mul(x4, add(c(c16), mul(x2, c(c18)))))));
-  const __m512d sp = add(x, mul(mul(x, x2), sq));
-  const __m512d cp = add(_mm512_sub_pd(c(1.0), mul(c(0.5), x2)), mul(x4, cq));
-  const __m512i q = _mm512_and_si512(_mm512_maskz_srli_epi64(kAll, _mm512_add_epi64(o, one), 1), _mm512_set1_epi64(3));
-  const __m512i swap = _mm512_sub_epi64(_mm512_setzero_si512(), _mm512_and_si512(q, one));
-  const __m512i cb = _mm512_castpd_si512(cp);
-  const __m512i sb = _mm512_xor_si512(_mm512_castpd_si512(sp), _mm512_maskz_slli_epi64(kAll, odd, 63));
-  const __m512i a = _mm512_or_si512(_mm512_maskz_andnot_epi64(kAll, swap, cb), _mm512_and_si512(sb, swap));
-  const __m512i b = _mm512_or_si512(_mm512_maskz_andnot_epi64(kAll, swap, sb), _mm512_and_si512(cb, swap));
-  cos_phi = _mm512_castsi512_pd(_mm512_xor_si512(
-      a, _mm512_maskz_slli_epi64(kAll, _mm512_and_si512(_mm512_maskz_srli_epi64(kAll, _mm512_add_epi64(q, one), 1), one), 63)));
-  sin_phi = _mm512_castsi512_pd(_mm512_xor_si512(b, _mm512_maskz_slli_epi64(kAll, _mm512_maskz_srli_epi64(kAll, q, 1), 63)));
-}
-
+// The candidates of a chunk of cells, eight cells at a time: round r takes
+// the r-th candidate of every cell that has more than r, so the lanes of a
+// vector are different cells, hence different particles, and a cell's
+// candidates still come in their order, each seeing the velocities and
+// v_r,max its predecessors left. Every lane does the scalar loop's exactly
+// rounded operations in the same order (no FMA contraction in this file), so
+// the velocities, v_r,max and the counts are bitwise those of the scalar
+// loop. The pairs pass lays the rounds out; vr holds the chunk's v_r,max by
+// local cell. Returns the collisions.
 [[gnu::target("avx512f,avx2")]] std::uint64_t collide_rounds_avx512(const Rounds& rounds, double* vr, double* vx,
                                                                    double* vy, double* vz) {
   std::uint64_t collisions = 0;
@@ -154,17 +120,21 @@ struct Rounds {
       const __mmask8 raise = _mm512_cmp_pd_mask(vr2, _mm512_mul_pd(vmax, vmax), _CMP_GT_OQ);
       vmax = _mm512_mask_max_pd(vmax, raise, vmax, g_mag);
       _mm512_mask_i32scatter_pd(vr, valid, lc, vmax, 8);
-      const __m512d limit = _mm512_mul_pd(open_uniform8(w_accept), vmax);
+      F64x8 u_accept, u_theta;
+      open_uniform_to(U64x8(w_accept), u_accept);
+      const __m512d limit = _mm512_mul_pd(u_accept, vmax);
       const __mmask8 accept =
           valid & static_cast<__mmask8>(~_mm512_cmp_pd_mask(vr2, _mm512_mul_pd(limit, limit), _CMP_LT_OQ));
       if (accept == 0) continue;
       collisions += static_cast<std::uint64_t>(__builtin_popcount(accept));
-      // scatter_isotropic, lane by lane.
-      const __m512d cos_theta = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(2.0), open_uniform8(w_theta)), one);
+      // scatter_isotropic, lane by lane (its few lines again, in intrinsics:
+      // the square roots and the select have no generic vector form).
+      open_uniform_to(U64x8(w_theta), u_theta);
+      const __m512d cos_theta = _mm512_sub_pd(_mm512_mul_pd(_mm512_set1_pd(2.0), u_theta), one);
       const __m512d s2 = _mm512_sub_pd(one, _mm512_mul_pd(cos_theta, cos_theta));
       const __m512d sin_theta = _mm512_maskz_sqrt_pd(kAll, _mm512_mask_mov_pd(zero, _mm512_cmp_pd_mask(s2, zero, _CMP_GT_OQ), s2));
-      __m512d cos_phi, sin_phi;
-      unit_circle8(w_phi, cos_phi, sin_phi);
+      F64x8 cos_phi, sin_phi;
+      detail::unit_circle_of_bits(U64x8(w_phi), cos_phi, sin_phi);
       const __m512d gs = _mm512_mul_pd(g_mag, sin_theta);
       const __m512d hx = _mm512_mul_pd(gs, cos_phi), hy = _mm512_mul_pd(gs, sin_phi),
                     hz = _mm512_mul_pd(g_mag, cos_theta);

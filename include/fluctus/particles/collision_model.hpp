@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -159,28 +158,48 @@ void register_builtin_collision_models(CollisionModelRegistry& registry);
 namespace detail {
 /// \brief unit_circle's core: (cos φ, sin φ) of φ = (π/4)(o + f), given the
 /// octant o (0..7) and x = ψ = (π/4) f for even o, (π/4)(1 − f) for odd o.
-inline std::array<double, 2> unit_circle_octant(unsigned o, double x) {
-  const unsigned odd = o & 1u;
-  const double x2 = x * x;
+/// F is double, or a GCC vector of doubles (the NTC sweep's AVX-512 rounds),
+/// U the unsigned 64-bit integers of the same shape: only exactly rounded
+/// +, −, × and bit operations, in one order, so every F gives the same doubles.
+/// (__builtin_bit_cast, not std::bit_cast: a function returning a vector
+/// without the AVX-512 target would change the ABI.)
+template <class F, class U>
+[[gnu::always_inline]] inline void unit_circle_octant(const U& o, const F& x, F& cos_phi, F& sin_phi) {
+  const F x2 = x * x;
   // (−1)^k / (2k + 1)! and (−1)^k / (2k)!, by Estrin in x².
   constexpr double s3 = -1.0 / 6, s5 = 1.0 / 120, s7 = -1.0 / 5040, s9 = 1.0 / 362880, s11 = -1.0 / 39916800,
                    s13 = 1.0 / 6227020800, s15 = -1.0 / 1307674368000, s17 = 1.0 / 355687428096000;
   constexpr double c4 = 1.0 / 24, c6 = -1.0 / 720, c8 = 1.0 / 40320, c10 = -1.0 / 3628800, c12 = 1.0 / 479001600,
                    c14 = -1.0 / 87178291200, c16 = 1.0 / 20922789888000, c18 = -1.0 / 6402373705728000;
-  const double x4 = x2 * x2, x8 = x4 * x4;
-  const double sq = (s3 + x2 * s5) + x4 * (s7 + x2 * s9) + x8 * ((s11 + x2 * s13) + x4 * (s15 + x2 * s17));
-  const double cq = (c4 + x2 * c6) + x4 * (c8 + x2 * c10) + x8 * ((c12 + x2 * c14) + x4 * (c16 + x2 * c18));
-  const double sp = x + x * x2 * sq;
-  const double cp = 1.0 - 0.5 * x2 + x4 * cq;
+  const F x4 = x2 * x2, x8 = x4 * x4;
+  const F sq = (s3 + x2 * s5) + x4 * (s7 + x2 * s9) + x8 * ((s11 + x2 * s13) + x4 * (s15 + x2 * s17));
+  const F cq = (c4 + x2 * c6) + x4 * (c8 + x2 * c10) + x8 * ((c12 + x2 * c14) + x4 * (c16 + x2 * c18));
+  const F sp = x + x * x2 * sq;
+  const F cp = 1.0 - 0.5 * x2 + x4 * cq;
   // Quarter turns q: (cos, sin) = (c, s), (−s, c), (−c, −s), (s, −c) of
   // (c, s) = (cos ψ, ±sin ψ), the sign − for odd o.
-  const unsigned q = ((o + 1u) >> 1) & 3u;
-  const std::uint64_t swap = 0u - static_cast<std::uint64_t>(q & 1u);  // all ones for odd q
-  const std::uint64_t cb = std::bit_cast<std::uint64_t>(cp);
-  const std::uint64_t sb = std::bit_cast<std::uint64_t>(sp) ^ (static_cast<std::uint64_t>(odd) << 63);
-  const std::uint64_t a = (cb & ~swap) | (sb & swap), b = (sb & ~swap) | (cb & swap);
-  return {std::bit_cast<double>(a ^ (static_cast<std::uint64_t>(((q + 1u) >> 1) & 1u) << 63)),
-          std::bit_cast<double>(b ^ (static_cast<std::uint64_t>(q >> 1) << 63))};
+  const U odd = o & 1u;
+  const U q = ((o + 1u) >> 1) & 3u;
+  const U swap = U{} - (q & 1u);  // all ones for odd q
+  const U cb = __builtin_bit_cast(U, cp);
+  const U sb = __builtin_bit_cast(U, sp) ^ (odd << 63);
+  const U a = (cb & ~swap) | (sb & swap), b = (sb & ~swap) | (cb & swap);
+  cos_phi = __builtin_bit_cast(F, a ^ ((((q + 1u) >> 1) & 1u) << 63));
+  sin_phi = __builtin_bit_cast(F, b ^ ((q >> 1) << 63));
+}
+
+/// \brief unit_circle_of_word's: the octant and ψ from the word's bits (see
+/// there), for the same F and U as unit_circle_octant.
+template <class F, class U>
+[[gnu::always_inline]] inline void unit_circle_of_bits(const U& word, F& cos_phi, F& sin_phi) {
+  constexpr std::uint64_t kLow49 = (std::uint64_t{1} << 49) - 1, kTwo52 = 0x4330000000000000;  // 2^52's bits
+  const U m = word >> 12;
+  const U o = m >> 49;
+  const U k = (m & kLow49) ^ ((U{} - (o & 1u)) & kLow49);
+  // k < 2^49 becomes a double exactly by its bits under the exponent of 2^52,
+  // less 2^52 (what a conversion gives; AVX-512F has none for 64-bit integers).
+  const F x = ((__builtin_bit_cast(F, k | kTwo52) - 0x1p52) + 0.5) * (0.25 * std::numbers::pi * 0x1p-49);
+  unit_circle_octant(o, x, cos_phi, sin_phi);
 }
 }  // namespace detail
 
@@ -204,8 +223,11 @@ inline std::array<double, 2> unit_circle(double u) {
   const double f = w - o;
   // φ = (π/4)(o + f): even o, a quarter turn o/2 plus ψ = (π/4) f; odd o,
   // (o + 1)/2 quarter turns minus ψ = (π/4)(1 − f).
-  return detail::unit_circle_octant(static_cast<unsigned>(o),
-                                    0.25 * std::numbers::pi * ((static_cast<unsigned>(o) & 1u) != 0 ? 1.0 - f : f));
+  std::array<double, 2> cs{};
+  detail::unit_circle_octant(static_cast<std::uint64_t>(o),
+                             0.25 * std::numbers::pi * ((static_cast<unsigned>(o) & 1u) != 0 ? 1.0 - f : f), cs[0],
+                             cs[1]);
+  return cs;
 }
 
 /// \brief unit_circle(u) of u = (⌊word / 2^12⌋ + 1/2) 2^-52, the open uniform
@@ -215,11 +237,9 @@ inline std::array<double, 2> unit_circle(double u) {
 /// loop, where the conversions to and from doubles were a third of the chain
 /// ahead of the polynomials.
 inline std::array<double, 2> unit_circle_of_word(std::uint64_t word) {
-  constexpr std::uint64_t kLow49 = (std::uint64_t{1} << 49) - 1;
-  const std::uint64_t m = word >> 12;
-  const auto o = static_cast<unsigned>(m >> 49);
-  const std::uint64_t k = (m & kLow49) ^ ((std::uint64_t{0} - (o & 1u)) & kLow49);
-  return detail::unit_circle_octant(o, (static_cast<double>(k) + 0.5) * (0.25 * std::numbers::pi * 0x1p-49));
+  std::array<double, 2> cs{};
+  detail::unit_circle_of_bits(word, cs[0], cs[1]);
+  return cs;
 }
 
 /// \brief Gives a pair of equal-mass particles a new relative velocity of the same
