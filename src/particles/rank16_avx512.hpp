@@ -31,7 +31,8 @@ namespace fluctus::particles::detail {
   return _mm512_maskz_mov_epi32(valid, rank);
 }
 
-/// \brief The lane whose rank is r, of rank16_low_words' vector (r < n).
+/// \brief The lane whose rank is r, of rank16_low_words' vector (r < n): the
+/// lowest lane holding r (the lanes past n hold 0 too, but lie above rank 0's).
 [[gnu::target("avx512f")]] inline std::uint32_t lane_of_rank(__m512i rank, std::uint32_t r) {
   return static_cast<std::uint32_t>(
       __builtin_ctz(_mm512_cmpeq_epi32_mask(rank, _mm512_set1_epi32(static_cast<int>(r)))));
