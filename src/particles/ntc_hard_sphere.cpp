@@ -43,6 +43,14 @@ inline std::uint32_t pick(std::uint32_t w, std::uint32_t n) {
   return static_cast<std::uint32_t>((std::uint64_t{w} * n) >> 32);
 }
 
+// The ranks ii != jj of a candidate's two particles among a cell's n, from
+// the low and high words of its first random word.
+inline void pick_pair(std::uint64_t w, std::uint32_t n, std::uint32_t& ii, std::uint32_t& jj) {
+  ii = pick(static_cast<std::uint32_t>(w), n);
+  jj = pick(static_cast<std::uint32_t>(w >> 32), n - 1);
+  jj += static_cast<std::uint32_t>(jj >= ii);
+}
+
 #if defined(__x86_64__)
 const bool kHaveAvx512 = core::detail::simd_isa_available(core::detail::SimdIsa::kAvx512);
 // The all-lanes mask of the zero-masking forms: GCC 12's unmasked forms pass
@@ -52,14 +60,15 @@ constexpr __mmask8 kAll = 0xFF;
 struct Rounds {
   // Round r's k-th candidate (k < len[r]), at start[r] + k: its slots i | j << 32,
   // its acceptance, cos θ and φ words, and its cell (local index). The lists
-  // follow each other, with 8 entries to spare at the end.
-  const std::uint64_t* pair;
-  const std::uint64_t* w_accept;
-  const std::uint64_t* w_theta;
-  const std::uint64_t* w_phi;
-  const std::uint32_t* cell;
+  // follow each other, with 8 entries to spare at the end. The pairs pass
+  // fills them (and counts len from 0), the kernel reads them.
+  std::uint64_t* pair;
+  std::uint64_t* w_accept;
+  std::uint64_t* w_theta;
+  std::uint64_t* w_phi;
+  std::uint32_t* cell;
   const std::uint32_t* start;
-  const std::uint32_t* len;
+  std::uint32_t* len;
   std::uint32_t count;
 };
 
@@ -86,8 +95,8 @@ using U64x8 = std::uint64_t __attribute__((vector_size(64)));
 // v_r,max its predecessors left. Every lane does the scalar loop's exactly
 // rounded operations in the same order (no FMA contraction in this file), so
 // the velocities, v_r,max and the counts are bitwise those of the scalar
-// loop. The pairs pass lays the rounds out; vr holds the chunk's v_r,max by
-// local cell. Returns the collisions.
+// loop. The pairs pass lays the rounds out; vr is the chunk's v_r,max (by
+// local cell). Returns the collisions.
 [[gnu::target("avx512f,avx2")]] std::uint64_t collide_rounds_avx512(const Rounds& rounds, double* vr, double* vx,
                                                                    double* vy, double* vz) {
   std::uint64_t collisions = 0;
@@ -146,16 +155,29 @@ using U64x8 = std::uint64_t __attribute__((vector_size(64)));
   return collisions;
 }
 
-// Where the rounds' lists go (see Rounds).
-struct RoundsOut {
-  std::uint64_t* pair;
-  std::uint64_t* w_accept;
-  std::uint64_t* w_theta;
-  std::uint64_t* w_phi;
-  std::uint32_t* cell;
-  const std::uint32_t* start;
-  std::uint32_t* len;  // zeroed by the caller
-};
+// The rounds of a chunk's ncand[0, m): round r has as many candidates as
+// the chunk has cells with more than r. A count of the cells by candidates
+// (len[r]: exactly r + 1), summed from the last round down, gives the
+// lengths, and their running sum the starts. Returns the rounds.
+std::uint32_t size_rounds(const std::uint32_t* ncand, std::size_t m, std::vector<std::uint32_t>& len,
+                          std::vector<std::uint32_t>& start) {
+  std::uint32_t rounds = 0;
+  for (std::size_t c = 0; c < m; ++c) rounds = std::max(rounds, ncand[c]);
+  if (len.size() < rounds) {
+    len.resize(rounds);
+    start.resize(rounds);
+  }
+  std::fill_n(len.begin(), rounds, 0u);
+  for (std::size_t c = 0; c < m; ++c)
+    if (ncand[c] > 0) ++len[ncand[c] - 1];
+  for (std::uint32_t r = rounds; r-- > 1;) len[r - 1] += len[r];
+  std::uint32_t at = 0;
+  for (std::uint32_t r = 0; r < rounds; ++r) {
+    start[r] = at;
+    at += len[r];
+  }
+  return rounds;
+}
 
 // The pairs pass of the vectorised sweep over cells [c0, c1): every
 // candidate's two slots (the picks do not depend on the velocities) and its
@@ -166,7 +188,7 @@ template <class Prefetch>
 [[gnu::target("avx512f,avx2")]] void lay_out_rounds_avx512(const ParticleStore& store, std::size_t c0, std::size_t c1,
                                                           const std::uint32_t* ncand, const std::uint64_t* w01,
                                                           const std::uint64_t* w23, std::vector<std::uint32_t>& order,
-                                                          const RoundsOut& out, const Prefetch& prefetch) {
+                                                          const Rounds& out, const Prefetch& prefetch) {
   const bool low_words = store.ids_below_2_32();
   const std::uint64_t* ids = store.id();
   std::uint32_t q = 0;
@@ -186,18 +208,16 @@ template <class Prefetch>
     if (low_words && n <= 16) {
       const __m512i rank = detail::rank16_low_words(ids + b, n);
       for (std::uint32_t k = 0; k < nc; ++k, ++q) {
-        const std::uint32_t ii = pick(static_cast<std::uint32_t>(w01[2 * q]), n);
-        std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[2 * q] >> 32), n - 1);
-        jj += static_cast<std::uint32_t>(jj >= ii);
+        std::uint32_t ii, jj;
+        pick_pair(w01[2 * q], n, ii, jj);
         put(k, b + detail::lane_of_rank(rank, ii), b + detail::lane_of_rank(rank, jj));
       }
     } else {
       if (order.size() < n) order.resize(2 * n);
       store.cell_id_order(c, order.data());
       for (std::uint32_t k = 0; k < nc; ++k, ++q) {
-        const std::uint32_t ii = pick(static_cast<std::uint32_t>(w01[2 * q]), n);
-        std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[2 * q] >> 32), n - 1);
-        jj += static_cast<std::uint32_t>(jj >= ii);
+        std::uint32_t ii, jj;
+        pick_pair(w01[2 * q], n, ii, jj);
         put(k, order[ii], order[jj]);
       }
     }
@@ -309,52 +329,29 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
     const std::uint64_t* w23 = w23_.data();
 #if defined(__x86_64__)
     if (vector_rounds) {
-      // The pairs pass: every candidate's two slots (the picks do not depend
-      // on the velocities), and the rounds' lists; then the rounds.
-      // Round r has as many candidates as the chunk has cells with more than r:
-      // a count of the cells by candidates (round_len_[r]: exactly r + 1),
-      // summed from the last round down, gives the lengths, and their sums
-      // the rounds' starts (round_len_ is then refilled by the pairs pass).
-      std::uint32_t rounds = 0;
-      for (std::size_t c = c0; c < c1; ++c) rounds = std::max(rounds, ncand_[c - c0]);
-      if (round_len_.size() < rounds) {
-        round_len_.resize(rounds);
-        round_start_.resize(rounds);
-      }
-      std::fill_n(round_len_.begin(), rounds, 0u);
-      for (std::size_t c = c0; c < c1; ++c)
-        if (ncand_[c - c0] > 0) ++round_len_[ncand_[c - c0] - 1];
-      for (std::uint32_t r = rounds; r-- > 1;) round_len_[r - 1] += round_len_[r];
-      std::uint32_t span = 0;
-      for (std::uint32_t r = 0; r < rounds; ++r) {
-        round_start_[r] = span;
-        span += round_len_[r];
-      }
-      span += 8;  // spare entries for the kernel's last loads
+      // The rounds' sizes; the pairs pass (every candidate's two slots: the
+      // picks do not depend on the velocities) fills their lists (round_len_
+      // counted again from 0); then the rounds.
+      const std::uint32_t rounds = size_rounds(ncand_.data(), c1 - c0, round_len_, round_start_);
+      const std::size_t span = blocks / 2 + 8;  // the candidates, and 8 entries to spare
       std::fill_n(round_len_.begin(), rounds, 0u);
       if (round_cell_.size() < span) {
         round_cell_.reserve(span);  // exactly, not doubled
         round_cell_.resize(span);
-        round_words_.reserve(std::size_t{4} * span);
-        round_words_.resize(std::size_t{4} * span);
+        round_words_.reserve(4 * span);
+        round_words_.resize(4 * span);
       }
       std::uint32_t* cell = round_cell_.data();
       std::uint64_t* pair = round_words_.data();
       std::uint64_t* w_accept = pair + span;
       std::uint64_t* w_theta = w_accept + span;
       std::uint64_t* w_phi = w_theta + span;
-      lay_out_rounds_avx512(store, c0, c1, ncand_.data(), w01, w23, order_,
-                            RoundsOut{pair, w_accept, w_theta, w_phi, cell, round_start_.data(), round_len_.data()},
-                            [&](std::size_t c) {
-                              if (c + kAhead < ncell) prefetch_cell(c + kAhead);
-                            });
-      for (std::size_t c = c0; c < c1; ++c) stats.candidates += ncand_[c - c0];
-      double vr[kChunk];
-      std::copy(vr_max_.begin() + static_cast<std::ptrdiff_t>(c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c1), vr);
-      stats.collisions += collide_rounds_avx512(
-          Rounds{pair, w_accept, w_theta, w_phi, cell, round_start_.data(), round_len_.data(), rounds}, vr, vx, vy,
-          vz);
-      std::copy(vr, vr + (c1 - c0), vr_max_.begin() + static_cast<std::ptrdiff_t>(c0));
+      const Rounds lists{pair, w_accept, w_theta, w_phi, cell, round_start_.data(), round_len_.data(), rounds};
+      lay_out_rounds_avx512(store, c0, c1, ncand_.data(), w01, w23, order_, lists, [&](std::size_t c) {
+        if (c + kAhead < ncell) prefetch_cell(c + kAhead);
+      });
+      stats.candidates += blocks / 2;
+      stats.collisions += collide_rounds_avx512(lists, vr_max_.data() + c0, vx, vy, vz);
       continue;
     }
 #endif
@@ -369,9 +366,8 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
       for (std::uint32_t k = 0; k < ncand; ++k, w01 += 2, w23 += 2) {
         // Candidate k: block 2k picks i and j (words 0, 1) and the acceptance
         // uniform (words 2-3); block 2k + 1 the direction (words 0-1, 2-3).
-        const std::uint32_t ii = pick(static_cast<std::uint32_t>(w01[0]), n);
-        std::uint32_t jj = pick(static_cast<std::uint32_t>(w01[0] >> 32), n - 1);
-        jj += static_cast<std::uint32_t>(jj >= ii);
+        std::uint32_t ii, jj;
+        pick_pair(w01[0], n, ii, jj);
         const std::uint32_t i = order_[ii], j = order_[jj];
         // Accept with probability v_r / v_r,max, compared in squares: no square
         // root ahead of the (unpredictable) branch. The same outcome as

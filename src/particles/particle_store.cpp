@@ -13,6 +13,7 @@
 #include <immintrin.h>
 #endif
 
+#include "fluctus/core/detail/rng_kernels.hpp"
 #include "fluctus/core/error.hpp"
 #include "rank16_avx512.hpp"
 
@@ -424,10 +425,7 @@ __attribute__((target("avx512f"))) void rank16_low_words_avx512(const std::uint6
   _mm512_store_si512(r, detail::rank16_low_words(id, n));
   for (std::uint32_t k = 0; k < n; ++k) order[r[k]] = b + k;
 }
-const bool kHaveAvx512 = [] {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") != 0;
-}();
+const bool kHaveAvx512 = core::detail::simd_isa_available(core::detail::SimdIsa::kAvx512);
 #endif
 
 }  // namespace
