@@ -28,6 +28,7 @@ add_library(fluctus
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
+  core/face_set.cpp
   core/field.cpp
   core/grid.cpp
   core/huge_pages.cpp
@@ -42,6 +43,8 @@ add_library(fluctus
   io/output.cpp
   llns/boundary.cpp
   llns/collocated_rk3.cpp
+  llns/flux_register.cpp
+  llns/params.cpp
   llns/staggered_rk3.cpp
   llns/initial_state.cpp
   particles/particle_store.cpp particles/boundary.cpp particles/collision_model.cpp particles/ntc_hard_sphere.cpp particles/sampling.cpp particles/initial_state.cpp particles/dsmc.cpp

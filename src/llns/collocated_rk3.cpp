@@ -202,18 +202,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void face_row(const
 
 }  // namespace
 
-RK3Weights RK3Weights::donev() {
-  const double s2 = std::sqrt(2.0), s3 = std::sqrt(3.0);
-  return {(2 * s2 + s3) / 5, (-4 * s2 + 3 * s3) / 5, (s2 - 2 * s3) / 10, true};
-}
-RK3Weights RK3Weights::balboa() {
-  const double s3 = std::sqrt(3.0);
-  return {-s3, s3, 0.0, true};
-}
-RK3Weights RK3Weights::single_noise() { return {0.0, 0.0, 0.0, false}; }
-
 CollocatedRK3::CollocatedRK3(const core::Decomposition& dec, const LlnsParams& params)
-    : dec_(&dec), params_(params), rng_(0) {
+    : dec_(&dec), params_(params), rng_(0), register_(dec) {
   const core::Grid& g = dec.grid();
   for (int d = 0; d < 3; ++d) {
     active_[d] = g.active(d);
@@ -804,15 +794,9 @@ void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double regist
       for (int k = 0; k < box.n[2]; ++k)
         for (int j = 0; j < box.n[1]; ++j) divergence_row(d, j, k);
     // The flux register integrates exactly the fluxes the cells received.
-    if (!register_.faces_.empty()) {
-      for (std::size_t n = 0; n < register_.faces_.size(); ++n) {
-        const FluxRegister::Face& face = register_.faces_[n];
-        if (face.dir != d) continue;
-        std::array<int, 3> l{};
-        if (!FluxRegister::local_cell(face, box, l)) continue;
-        const std::ptrdiff_t fi = F.index(l[0], l[1], l[2]);
-        for (int c = 0; c < ncomp_; ++c) register_.values_[n * FluxRegister::kMaxComp + c] += register_weight * F.component(c)[fi];
-      }
+    for (const FluxRegister::LocalFace& face : register_.local_faces(d)) {
+      const std::ptrdiff_t fi = F.index(face.index[0], face.index[1], face.index[2]);
+      for (int c = 0; c < ncomp_; ++c) register_.add(face.n, c, register_weight * F.component(c)[fi]);
     }
   }
 }
@@ -820,7 +804,7 @@ void CollocatedRK3::rhs(const core::Field& U, double dt, double w, double regist
 void CollocatedRK3::advance(core::Field& U, double dt, std::int64_t step) {
   if (!(dt > 0)) throw Error("CollocatedRK3::advance: dt must be positive");
   const core::Box& box = dec_->local_box();
-  register_.values_.assign(register_.faces_.size() * FluxRegister::kMaxComp, 0.0);
+  register_.clear();
   auto t0 = Clock::now();
   if (params_.noise) draw_noise(step);
   seconds_[0] += seconds_since(t0);

@@ -56,7 +56,7 @@ inline void for_box(const core::Field& f, const std::array<int, 3>& lo, const st
 }  // namespace
 
 StaggeredRK3::StaggeredRK3(const core::Decomposition& dec, const LlnsParams& params)
-    : dec_(&dec), params_(params), rng_(0) {
+    : dec_(&dec), params_(params), rng_(0), register_(dec) {
   const core::Grid& g = dec.grid();
   for (int d = 0; d < 3; ++d) {
     active_[d] = g.active(d);
@@ -536,7 +536,6 @@ void StaggeredRK3::face_fluxes(int d, const core::Field& U, double amp0, double 
 // (σ + Σ)_ab; each is computed into one scratch array, differenced into dU and
 // (when asked) recorded in the flux register.
 void StaggeredRK3::momentum_fluxes(const core::Field& U, double register_weight) {
-  const core::Box& box = dec_->local_box();
   const double* rho = U.component(kRho);
   const double* P = prim_.component(kP);
   double* F = prim_.component(kFm);
@@ -566,14 +565,9 @@ void StaggeredRK3::momentum_fluxes(const core::Field& U, double register_weight)
         });
         for_box(prim_, own_lo, own_hi, [&](std::ptrdiff_t c) { r[c] -= (F[c + sb] - F[c]) * ib; });
       }
-      if (register_.faces_.empty()) continue;
-      for (std::size_t n = 0; n < register_.faces_.size(); ++n) {
-        const FluxRegister::Face& face = register_.faces_[n];
-        if (face.dir != b) continue;
-        std::array<int, 3> l{};
-        if (!FluxRegister::local_cell(face, box, l)) continue;
-        const std::ptrdiff_t c = prim_.index(l[0], l[1], l[2]) - (a == b ? s_[a] : 0);
-        register_.values_[n * FluxRegister::kMaxComp + kJx + a] += register_weight * F[c];
+      for (const FluxRegister::LocalFace& face : register_.local_faces(b)) {
+        const std::ptrdiff_t c = prim_.index(face.index[0], face.index[1], face.index[2]) - (a == b ? s_[a] : 0);
+        register_.add(face.n, kJx + a, register_weight * F[c]);
       }
     }
   }
@@ -590,7 +584,6 @@ void StaggeredRK3::rhs(const core::Field& U, double dt, double w, double registe
   for (int a = 0; a < 3; ++a)
     for (int b = a + 1; b < 3; ++b)
       if (active_[a] || active_[b]) edge_stress(a, b, amp0, w);
-  const core::Box& box = dec_->local_box();
   for (int c = 0; c < ncomp_; ++c) std::fill_n(dU_.component(c), dU_.layout().volume(), 0.0);
   std::array<int, 3> own_lo{}, own_hi{};
   range(0, 0, own_lo, own_hi);
@@ -606,15 +599,9 @@ void StaggeredRK3::rhs(const core::Field& U, double dt, double w, double registe
       double* r = dU_.component(cell_comp[q]);
       for_box(prim_, own_lo, own_hi, [&](std::ptrdiff_t c) { r[c] -= (f[c + s] - f[c]) * idx; });
     }
-    if (register_.faces_.empty()) continue;
-    for (std::size_t n = 0; n < register_.faces_.size(); ++n) {
-      const FluxRegister::Face& face = register_.faces_[n];
-      if (face.dir != d) continue;
-      std::array<int, 3> l{};
-      if (!FluxRegister::local_cell(face, box, l)) continue;
-      const std::ptrdiff_t c = prim_.index(l[0], l[1], l[2]);
-      for (int q = 0; q < ncell; ++q)
-        register_.values_[n * FluxRegister::kMaxComp + cell_comp[q]] += register_weight * prim_.component(kFace + 3 * d + q)[c];
+    for (const FluxRegister::LocalFace& face : register_.local_faces(d)) {
+      const std::ptrdiff_t c = prim_.index(face.index[0], face.index[1], face.index[2]);
+      for (int q = 0; q < ncell; ++q) register_.add(face.n, cell_comp[q], register_weight * prim_.component(kFace + 3 * d + q)[c]);
     }
   }
   momentum_fluxes(U, register_weight);
@@ -631,7 +618,7 @@ void StaggeredRK3::rhs(const core::Field& U, double dt, double w, double registe
 
 void StaggeredRK3::advance(core::Field& U, double dt, std::int64_t step) {
   if (!(dt > 0)) throw Error("StaggeredRK3::advance: dt must be positive");
-  register_.values_.assign(register_.faces_.size() * FluxRegister::kMaxComp, 0.0);
+  register_.clear();
   auto t0 = Clock::now();
   if (params_.noise) draw_noise(step);
   seconds_[0] += seconds_since(t0);

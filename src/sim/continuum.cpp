@@ -234,6 +234,13 @@ void Continuum::save(io::H5File& file, const std::string& group) const {
   static constexpr const char* kNames[6] = {"rho", "jx", "jy", "jz", "E", "rho_c"};
   for (int c = 0; c < solver_->num_components(); ++c) file.write_field(group + "/" + kNames[c], U_, c, *dec_);
   file.write_attribute(group, "warned", std::int64_t{warned_ ? 1 : 0});
+  // The flux register of the last step (the hybrid refluxes from it), if it has faces.
+  const llns::FluxRegister& reg = solver_->flux_register();
+  if (!reg.empty()) {
+    const llns::FluxRegister::Saved saved = reg.save();
+    file.write_vector(group + "/flux_register_faces", saved.rects);
+    file.write_vector(group + "/flux_register", saved.values);
+  }
 }
 
 void Continuum::restore(const io::H5File& file, const std::string& group) {
@@ -241,6 +248,9 @@ void Continuum::restore(const io::H5File& file, const std::string& group) {
   for (int c = 0; c < solver_->num_components(); ++c) file.read_field(group + "/" + kNames[c], U_, c, *dec_);
   if (solver_->scheme() != "collocated") solver_->fill_ghosts(U_);
   warned_ = file.read_attribute_int(group, "warned") != 0;
+  if (file.exists(group + "/flux_register"))
+    solver_->flux_register().restore(
+        {file.read_vector_int(group + "/flux_register_faces"), file.read_vector_double(group + "/flux_register")});
 }
 
 std::optional<Fault> Continuum::check(std::int64_t step) const {

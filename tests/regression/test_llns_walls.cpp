@@ -313,7 +313,7 @@ TEST(LlnsWalls, CouetteFlow) {
   llns::ContinuumInit init;
   init.kind = "uniform";
   llns::initialise_state(c.U, c.dec, p.gas, init, core::Rng(1));
-  c.solver.flux_register().add_face({0, {0, 0, 0}});
+  c.solver.flux_register().set_faces(core::FaceSet::single(c.dec.grid(), {0, {0, 0, 0}}));
   const double dt = c.solver.stable_dt(c.U, 0.5);
   const int steps = static_cast<int>(8 * L * L / kEta / dt);  // 8 viscous times L²/ν
   for (int s = 0; s < steps; ++s) c.solver.advance(c.U, dt, s);
@@ -349,7 +349,7 @@ TEST(LlnsWalls, FourierHeatFlow) {
   llns::ContinuumInit init;
   init.kind = "uniform";
   llns::initialise_state(c.U, c.dec, p.gas, init, core::Rng(1));
-  c.solver.flux_register().add_face({0, {0, 0, 0}});
+  c.solver.flux_register().set_faces(core::FaceSet::single(c.dec.grid(), {0, {0, 0, 0}}));
   const double dt = c.solver.stable_dt(c.U, 0.5);
   const double DT = kKappa / (p.gas.cp() * 1.0);
   const int steps = static_cast<int>(8 * L * L / DT / dt);

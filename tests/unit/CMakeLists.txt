@@ -11,6 +11,7 @@ fluctus_add_test(test_analysis_structure_factor SOURCES analysis/test_structure_
 fluctus_add_test(test_llns_flux_register SOURCES llns/test_flux_register.cpp LABELS unit)
 fluctus_add_test(test_llns_staggered_rk3 SOURCES llns/test_staggered_rk3.cpp LABELS unit)
 fluctus_add_test(test_sim_continuum_staggered SOURCES sim/test_continuum_staggered.cpp LABELS unit)
+fluctus_add_test(test_sim_continuum_register SOURCES sim/test_continuum_register.cpp LABELS unit)
 fluctus_add_test(test_sim_structure_factor_probe SOURCES sim/test_structure_factor_probe.cpp LABELS unit)
 fluctus_add_test(test_sim_structure_factor_probe_staggered SOURCES sim/test_structure_factor_probe_staggered.cpp LABELS unit)
 fluctus_add_test(test_particles_store SOURCES particles/test_particle_store.cpp LABELS unit)

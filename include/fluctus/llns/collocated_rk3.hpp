@@ -12,77 +12,11 @@
 #include "fluctus/core/decomposition.hpp"
 #include "fluctus/core/field.hpp"
 #include "fluctus/core/rng.hpp"
-#include "fluctus/llns/boundary.hpp"
-#include "fluctus/llns/gas.hpp"
+#include "fluctus/llns/flux_register.hpp"
+#include "fluctus/llns/params.hpp"
 #include "fluctus/llns/solver.hpp"
 
 namespace fluctus::llns {
-
-/// \brief Component indices of the conserved state U = (ρ, j_x, j_y, j_z, E[, ρc]).
-enum : int { kRho = 0, kJx = 1, kJy = 2, kJz = 3, kEnergy = 4, kRhoC = 5 };
-
-/// \brief Stage weights of the noise: stage k uses W_A + w_k W_B (PHYSICS.md §2.1).
-struct RK3Weights {
-  double w1 = 0, w2 = 0, w3 = 0;
-  bool two_noises = true;  ///< false: every stage uses W_A alone ("RK3 with a single noise")
-  /// \brief The weakly second-order weights ((2√2+√3)/5, (−4√2+3√3)/5, (√2−2√3)/10).
-  [[nodiscard]] static RK3Weights donev();
-  /// \brief (−√3, √3, 0), the choice of Balboa et al. 2012.
-  [[nodiscard]] static RK3Weights balboa();
-  /// \brief One noise per step, the same in every stage.
-  [[nodiscard]] static RK3Weights single_noise();
-};
-
-/// \brief Parameters of the collocated LLNS solver.
-struct LlnsParams {
-  IdealGas gas;
-  bool noise = true;         ///< false: deterministic Navier–Stokes, same code path
-  double noise_scale = 1.0;  ///< multiplies every stochastic flux (1: physical; tests break it on purpose)
-  RK3Weights weights = RK3Weights::donev();
-  /// \brief Per domain face; must be periodic exactly where the decomposition is
-  /// (inactive directions are ignored). Default: periodic everywhere.
-  Boundaries boundaries{};
-  /// \brief The √2 of the noise on wall and reservoir faces and nodes (docs/theory.md
-  /// §2.1); false drops it (a broken variant, for tests only).
-  bool wall_noise_correction = true;
-  /// \brief Carry a passive concentration c as a sixth conserved component ρc
-  /// (binary mixture of identical species, PHYSICS.md §6; docs/theory.md §2.2).
-  /// false: 5 components, and every number of the run is unchanged.
-  bool concentration = false;
-  /// \brief Diffusion coefficient χ of c (length²/time); must be > 0 when on.
-  double chi = 0.0;
-};
-
-/// \brief Time-integrated fluxes through a chosen set of faces over the last
-/// step, exactly as the RK3 combination applied them: Φ = Δt (F₁ + F₂ + 4F₃)/6,
-/// per conserved component, in conserved-quantity units per face area.
-class FluxRegister {
- public:
-  /// \brief A face: the low face along `dir` of global cell `cell`.
-  struct Face {
-    int dir = 0;
-    std::array<int, 3> cell{};
-  };
-  void add_face(const Face& f) { faces_.push_back(f); }
-  [[nodiscard]] const std::vector<Face>& faces() const { return faces_; }
-  /// \brief Φ of face `n`, component `c` (valid on the rank that owns the face's cell).
-  [[nodiscard]] double flux(std::size_t n, int c) const { return values_[n * kMaxComp + c]; }
-  static constexpr int kMaxComp = 6;
-  /// \brief The local index of face `f`'s cell if `box` (a rank's cells) holds it.
-  [[nodiscard]] static bool local_cell(const Face& f, const core::Box& box, std::array<int, 3>& local) {
-    for (int e = 0; e < 3; ++e) {
-      local[e] = f.cell[e] - box.lo[e];
-      if (local[e] < 0 || local[e] >= box.n[e]) return false;
-    }
-    return true;
-  }
-
- private:
-  friend class CollocatedRK3;
-  friend class StaggeredRK3;
-  std::vector<Face> faces_;
-  std::vector<double> values_;
-};
 
 /// \brief Advances U = (ρ, j, E[, ρc]) by the RK3 scheme of
 /// docs/theory.md §2: fourth-order interpolated hyperbolic fluxes, compact
@@ -114,6 +48,7 @@ class CollocatedRK3 : public Solver {
   /// \brief Conserved components of the state: 5, or 6 with the concentration.
   [[nodiscard]] int num_components() const override { return ncomp_; }
   [[nodiscard]] FluxRegister& flux_register() override { return register_; }
+  [[nodiscard]] const FluxRegister& flux_register() const override { return register_; }
   /// \brief Cumulative time spent drawing random numbers, in fluxes, in halo exchange (s).
   [[nodiscard]] std::array<double, 3> phase_seconds() const override { return seconds_; }
   [[nodiscard]] std::string scheme() const override { return "collocated"; }

@@ -35,7 +35,10 @@ class Solver {
   [[nodiscard]] virtual const LlnsParams& params() const = 0;
   /// \brief Conserved components of the state: 5, or 6 with the concentration.
   [[nodiscard]] virtual int num_components() const = 0;
+  /// \brief The register of the fluxes through chosen faces over the last step
+  /// (empty until faces are set).
   [[nodiscard]] virtual FluxRegister& flux_register() = 0;
+  [[nodiscard]] virtual const FluxRegister& flux_register() const = 0;
   /// \brief Cumulative time spent drawing random numbers, in fluxes, in halo exchange (s).
   [[nodiscard]] virtual std::array<double, 3> phase_seconds() const = 0;
   /// \brief Where component `component` of the state sits: the cell centre, or

@@ -12,7 +12,8 @@
 #include "fluctus/core/decomposition.hpp"
 #include "fluctus/core/field.hpp"
 #include "fluctus/core/rng.hpp"
-#include "fluctus/llns/collocated_rk3.hpp"
+#include "fluctus/llns/flux_register.hpp"
+#include "fluctus/llns/params.hpp"
 #include "fluctus/llns/solver.hpp"
 
 namespace fluctus::llns {
@@ -55,6 +56,7 @@ class StaggeredRK3 final : public Solver {
   [[nodiscard]] const LlnsParams& params() const override { return params_; }
   [[nodiscard]] int num_components() const override { return ncomp_; }
   [[nodiscard]] FluxRegister& flux_register() override { return register_; }
+  [[nodiscard]] const FluxRegister& flux_register() const override { return register_; }
   [[nodiscard]] std::array<double, 3> phase_seconds() const override { return seconds_; }
   /// \brief j_d sits on the low d-face (d active); everything else at the cell centre.
   [[nodiscard]] core::Centering centering(int component) const override;

@@ -36,14 +36,7 @@ TEST(StaggeredRK3, FluxRegisterBalancesABlock) {
   llns::initialise_state(U, dec, p.gas, llns::ContinuumInit{}, core::Rng(3));
   const int i0 = 4, i1 = 10, j0 = 3, j1 = 7;
   llns::FluxRegister& reg = solver.flux_register();
-  for (int j = j0; j < j1; ++j) {
-    reg.add_face({0, {i0, j, 0}});
-    reg.add_face({0, {i1, j, 0}});
-  }
-  for (int i = i0; i < i1; ++i) {
-    reg.add_face({1, {i, j0, 0}});
-    reg.add_face({1, {i, j1, 0}});
-  }
+  reg.set_faces(core::FaceSet::box_boundary(grid, core::Box{{i0, j0, 0}, {i1 - i0, j1 - j0, 1}}));
   auto block_totals = [&] {
     std::array<double, 5> t{};
     for (int c = 0; c < 5; ++c)
@@ -57,10 +50,9 @@ TEST(StaggeredRK3, FluxRegisterBalancesABlock) {
     solver.advance(U, dt, step);
     const auto after = block_totals();
     std::array<double, 5> predicted{};
-    for (std::size_t n = 0; n < reg.faces().size(); ++n) {
-      const auto& f = reg.faces()[n];
-      const bool low = f.dir == 0 ? f.cell[0] == i0 : f.cell[1] == j0;
-      for (int c = 0; c < 5; ++c) predicted[c] += (low ? 1.0 : -1.0) * reg.flux(n, c) / grid.dx(f.dir);
+    for (std::size_t n = 0; n < reg.size(); ++n) {
+      const core::Face& f = reg.face(n);
+      for (int c = 0; c < 5; ++c) predicted[c] += -reg.outward(n) * reg.flux(n, c) / grid.dx(f.axis);
     }
     for (int c = 0; c < 5; ++c) {
       const double scale = std::abs(before[c]) + 1e-3 * std::abs(before[0]) + 1.0;
