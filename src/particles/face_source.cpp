@@ -83,38 +83,56 @@ double chapman_enskog_influx_number(double n, double mass, const ChapmanEnskogSt
 FaceSourceParams FaceSourceParams::whole_face(const core::Grid& cells, int axis, int side) {
   check_face(axis, side);
   FaceSourceParams p;
-  p.axis = axis;
-  p.side = side;
-  const auto [a, b] = kTransverse[static_cast<std::size_t>(axis)];
-  p.lo = {cells.origin(a), cells.origin(b)};
-  p.hi = {cells.origin(a) + cells.length(a), cells.origin(b) + cells.length(b)};
+  p.faces = core::FaceSet::plane(cells, axis, side == 0 ? 0 : cells.cells(axis));
   return p;
 }
+
+namespace {
+
+// The one rectangle of faces a source enters through, on a domain face of `cells`.
+const core::FaceRect& source_rect(const core::Grid& cells, const core::FaceSet& faces) {
+  if (faces.rects().size() != 1)
+    throw Error(ErrorKind::kConfig, "particles.source",
+                "a source enters through one rectangle of faces, got " + std::to_string(faces.rects().size()));
+  const core::FaceRect& r = faces.rects()[0];
+  const auto a = static_cast<std::size_t>(r.axis);
+  if (r.plane() != 0 && r.plane() != cells.cells(r.axis))
+    throw Error(ErrorKind::kConfig, "particles.source",
+                "the source's faces lie on plane " + std::to_string(r.plane()) + " of " + "xyz"[a] +
+                    ", not on a domain face (plane 0 or " + std::to_string(cells.cells(r.axis)) + ")");
+  for (std::size_t d = 0; d < 3; ++d)
+    if (d != a && (r.cells.lo[d] < 0 || r.cells.lo[d] + r.cells.n[d] > cells.cells(static_cast<int>(d))))
+      throw Error(ErrorKind::kConfig, "particles.source", "the face rectangle leaves the box");
+  return r;
+}
+
+}  // namespace
 
 FaceSource::FaceSource(const core::Grid& cells, const FaceSourceParams& params, const DsmcParams& gas)
     : cells_(cells),
       params_(params),
+      axis_(source_rect(cells, params.faces).axis),
+      side_(params.faces.rects()[0].plane() == 0 ? 0 : 1),
       gas_(gas),
       ce_(params.gas, gas.mass),
       maxwellian_only_(ce_.bound() == 1.0),
       maxwellian_(maxwellian_influx(params.number_density, params.gas.k_B_T, gas.mass,
-                                    params.gas.velocity, params.axis, params.side)) {
+                                    params.gas.velocity, axis_, side_)) {
   if (!(gas.n_eff > 0.0))
     throw Error(ErrorKind::kConfig, "particles.source", "n_eff must be positive");
   if (params.key >= (std::uint64_t{1} << 40))
     throw Error(ErrorKind::kConfig, "particles.source", "the source key must be < 2^40");
-  const auto [a, b] = kTransverse[static_cast<std::size_t>(params.axis)];
-  const double area = (params.hi[0] - params.lo[0]) * (params.hi[1] - params.lo[1]);
-  if (!(params.hi[0] > params.lo[0]) || !(params.hi[1] > params.lo[1]) ||
-      params.lo[0] < cells.origin(a) - 1e-12 * cells.length(a) ||
-      params.hi[0] > cells.origin(a) + cells.length(a) * (1 + 1e-12) ||
-      params.lo[1] < cells.origin(b) - 1e-12 * cells.length(b) ||
-      params.hi[1] > cells.origin(b) + cells.length(b) * (1 + 1e-12))
-    throw Error(ErrorKind::kConfig, "particles.source", "the face rectangle is empty or leaves the box");
+  const auto [a, b] = kTransverse[static_cast<std::size_t>(axis_)];
+  const core::Box& r = params.faces.rects()[0].cells;
+  const auto ua = static_cast<std::size_t>(a), ub = static_cast<std::size_t>(b);
+  lo_ = {core::FaceSet::plane_position(cells, a, r.lo[ua]), core::FaceSet::plane_position(cells, b, r.lo[ub])};
+  hi_ = {core::FaceSet::plane_position(cells, a, r.lo[ua] + r.n[ua]),
+         core::FaceSet::plane_position(cells, b, r.lo[ub] + r.n[ub])};
+  const double area = (hi_[0] - lo_[0]) * (hi_[1] - lo_[1]);
   const double number = maxwellian_only_
                             ? maxwellian_.number
                             : chapman_enskog_influx_number(params.number_density, gas.mass,
-                                                           params.gas, params.axis, params.side);
+                                                           params.gas, axis_, side_);
   rate_ = number * area / gas.n_eff;
 }
 
@@ -123,11 +141,11 @@ std::size_t FaceSource::inject(ParticleStore& store, double dt, std::uint32_t st
                                const DomainBoundaries& bc, FaceTally* tally) const {
   constexpr core::RngPurpose kP = core::RngPurpose::kReservoir;
   const std::uint64_t key = params_.key;
-  if (bc.face[static_cast<std::size_t>(params_.axis)][static_cast<std::size_t>(params_.side)].kind ==
+  if (bc.face[static_cast<std::size_t>(axis_)][static_cast<std::size_t>(side_)].kind ==
       BoundaryKind::kPeriodic)
     throw Error(ErrorKind::kConfig, "particles.source",
-                std::string("a source on the ") + (params_.side == 0 ? "low" : "high") + " face of " +
-                    "xyz"[params_.axis] + ", which is periodic: particles would enter the box twice "
+                std::string("a source on the ") + (side_ == 0 ? "low" : "high") + " face of " +
+                    "xyz"[axis_] + ", which is periodic: particles would enter the box twice "
                     "(make the face open or a wall)");
   // Poisson count by inversion, in chunks of mean <= 500 (a sum of Poissons
   // is Poisson) so that e^{−mean} never underflows.
@@ -153,13 +171,13 @@ std::size_t FaceSource::inject(ParticleStore& store, double dt, std::uint32_t st
   if (count >= (std::uint64_t{1} << 24))
     throw Error(ErrorKind::kRuntime, "particles.source", "more than 2^24 particles in one step through one source");
 
-  const auto ax = static_cast<std::size_t>(params_.axis);
+  const auto ax = static_cast<std::size_t>(axis_);
   const auto [a, b] = kTransverse[ax];
-  const double in = params_.side == 0 ? 1.0 : -1.0;
+  const double in = side_ == 0 ? 1.0 : -1.0;
   const double beta = ce_.scale();
   const double s = in * params_.gas.velocity[ax] / beta;
-  const double face = params_.side == 0 ? cells_.origin(params_.axis)
-                                        : cells_.origin(params_.axis) + cells_.length(params_.axis);
+  const double face = side_ == 0 ? cells_.origin(axis_)
+                                        : cells_.origin(axis_) + cells_.length(axis_);
   constexpr double kHalfSd = 0.70710678118654752440;
   const double sqrt_pi = std::sqrt(std::numbers::pi);
   const double p_gauss = s > 0.0 ? s * sqrt_pi / (s * sqrt_pi + 1.0) : 0.0;
@@ -168,7 +186,7 @@ std::size_t FaceSource::inject(ParticleStore& store, double dt, std::uint32_t st
   store.reserve(first + count);
   times_.resize(count);  // keeps its capacity: no allocation per step once large enough
   double* times = times_.data();
-  const int plane = params_.side == 0 ? 0 : (tally != nullptr ? tally->grid().cells(params_.axis) : 0);
+  const int plane = side_ == 0 ? 0 : (tally != nullptr ? tally->grid().cells(axis_) : 0);
   for (std::uint64_t k = 0; k < count; ++k) {
     const std::uint64_t sid = (key << 24) | k;
     std::uint32_t iu = 0, ig = 0;
@@ -216,11 +234,11 @@ std::size_t FaceSource::inject(ParticleStore& store, double dt, std::uint32_t st
     pos[ax] = face;
     const double ua = uni(), ub = uni();
     pos[static_cast<std::size_t>(a)] =
-        std::min(params_.lo[0] + (params_.hi[0] - params_.lo[0]) * ua, std::nextafter(params_.hi[0], params_.lo[0]));
+        std::min(lo_[0] + (hi_[0] - lo_[0]) * ua, std::nextafter(hi_[0], lo_[0]));
     pos[static_cast<std::size_t>(b)] =
-        std::min(params_.lo[1] + (params_.hi[1] - params_.lo[1]) * ub, std::nextafter(params_.hi[1], params_.lo[1]));
+        std::min(lo_[1] + (hi_[1] - lo_[1]) * ub, std::nextafter(hi_[1], lo_[1]));
     times[k] = dt * uni();
-    if (tally != nullptr) tally->record_crossing(params_.axis, plane, pos.data(), v.data(), in);
+    if (tally != nullptr) tally->record_crossing(axis_, plane, pos.data(), v.data(), in);
     store.add(pos, v, next_id++);
   }
   if (count > 0)

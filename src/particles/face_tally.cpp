@@ -45,60 +45,70 @@ std::int32_t FaceTally::slot(int axis, int plane, int ia, int ib) const {
                    na * static_cast<std::size_t>(ib)];
 }
 
-void FaceTally::select_face(int axis, int plane, int ia, int ib) {
-  if (axis < 0 || axis > 2)
-    throw Error("FaceTally::select_face: axis " + std::to_string(axis) + " is not 0, 1 or 2");
-  const auto u = static_cast<std::size_t>(axis);
-  const auto [a, b] = kTransverse[u];
-  if (plane < 0 || plane > n_[u] || ia < 0 || ia >= n_[static_cast<std::size_t>(a)] || ib < 0 ||
-      ib >= n_[static_cast<std::size_t>(b)])
-    throw Error("FaceTally::select_face: no face (" + std::to_string(axis) + ", " +
-                std::to_string(plane) + ", " + std::to_string(ia) + ", " + std::to_string(ib) + ")");
-  const auto na = static_cast<std::size_t>(n_[static_cast<std::size_t>(a)]);
-  const auto nb = static_cast<std::size_t>(n_[static_cast<std::size_t>(b)]);
-  std::int32_t& s = slots_[u][static_cast<std::size_t>(plane) * na * nb +
-                              static_cast<std::size_t>(ia) + na * static_cast<std::size_t>(ib)];
-  if (s >= 0) return;
-  s = static_cast<std::int32_t>(flux_.size());
-  flux_.emplace_back();
-  any_[u] = true;
+bool FaceTally::exists(const core::Face& f) const {
+  if (f.axis < 0 || f.axis > 2) return false;
+  for (std::size_t e = 0; e < 3; ++e) {
+    const int top = n_[e] + (static_cast<int>(e) == f.axis ? 1 : 0);
+    if (f.cell[e] < 0 || f.cell[e] >= top) return false;
+  }
+  return true;
 }
 
-void FaceTally::select_plane(int axis, int plane) {
-  if (axis < 0 || axis > 2)
-    throw Error("FaceTally::select_plane: axis " + std::to_string(axis) + " is not 0, 1 or 2");
-  const auto [a, b] = kTransverse[static_cast<std::size_t>(axis)];
-  for (int ib = 0; ib < n_[static_cast<std::size_t>(b)]; ++ib)
-    for (int ia = 0; ia < n_[static_cast<std::size_t>(a)]; ++ia) select_face(axis, plane, ia, ib);
+std::int32_t FaceTally::slot(const core::Face& f) const {
+  const auto [a, b] = kTransverse[static_cast<std::size_t>(f.axis)];
+  return slot(f.axis, f.plane(), f.cell[static_cast<std::size_t>(a)], f.cell[static_cast<std::size_t>(b)]);
 }
 
-bool FaceTally::selected(int axis, int plane, int ia, int ib) const {
-  if (axis < 0 || axis > 2) return false;
-  const auto u = static_cast<std::size_t>(axis);
-  const auto [a, b] = kTransverse[u];
-  if (plane < 0 || plane > n_[u] || ia < 0 || ia >= n_[static_cast<std::size_t>(a)] || ib < 0 ||
-      ib >= n_[static_cast<std::size_t>(b)])
-    return false;
-  return slot(axis, plane, ia, ib) >= 0;
+namespace {
+
+std::string face_text(const core::Face& f) {
+  return "(axis " + std::to_string(f.axis) + ", cell " + std::to_string(f.cell[0]) + ", " +
+         std::to_string(f.cell[1]) + ", " + std::to_string(f.cell[2]) + ")";
 }
 
-const FaceFlux& FaceTally::flux(int axis, int plane, int ia, int ib) const {
-  if (!selected(axis, plane, ia, ib))
-    throw Error("FaceTally::flux: face (" + std::to_string(axis) + ", " + std::to_string(plane) +
-                ", " + std::to_string(ia) + ", " + std::to_string(ib) + ") is not tallied");
-  return flux_[static_cast<std::size_t>(slot(axis, plane, ia, ib))];
+}  // namespace
+
+void FaceTally::select(const core::FaceSet& faces) {
+  faces.for_each([&](std::size_t, const core::Face& f, int) {
+    if (!exists(f)) throw Error("FaceTally::select: no face " + face_text(f) + " on the tally grid");
+    const auto u = static_cast<std::size_t>(f.axis);
+    const auto [a, b] = kTransverse[u];
+    const auto na = static_cast<std::size_t>(n_[static_cast<std::size_t>(a)]);
+    const auto nb = static_cast<std::size_t>(n_[static_cast<std::size_t>(b)]);
+    std::int32_t& s = slots_[u][static_cast<std::size_t>(f.plane()) * na * nb +
+                                static_cast<std::size_t>(f.cell[static_cast<std::size_t>(a)]) +
+                                na * static_cast<std::size_t>(f.cell[static_cast<std::size_t>(b)])];
+    if (s >= 0) return;
+    s = static_cast<std::int32_t>(flux_.size());
+    flux_.emplace_back();
+    any_[u] = true;
+  });
 }
 
-FaceFlux FaceTally::plane_flux(int axis, int plane) const {
-  FaceFlux sum;
-  if (axis < 0 || axis > 2 || plane < 0 || plane > n_[static_cast<std::size_t>(axis)]) return sum;
-  const auto [a, b] = kTransverse[static_cast<std::size_t>(axis)];
-  for (int ib = 0; ib < n_[static_cast<std::size_t>(b)]; ++ib)
-    for (int ia = 0; ia < n_[static_cast<std::size_t>(a)]; ++ia) {
-      const std::int32_t s = slot(axis, plane, ia, ib);
-      if (s >= 0) sum += flux_[static_cast<std::size_t>(s)];
-    }
-  return sum;
+bool FaceTally::selected(const core::Face& f) const { return exists(f) && slot(f) >= 0; }
+
+const FaceFlux& FaceTally::flux(const core::Face& f) const {
+  if (!selected(f)) throw Error("FaceTally::flux: face " + face_text(f) + " is not tallied");
+  return flux_[static_cast<std::size_t>(slot(f))];
+}
+
+FaceFlux FaceTally::sum(const core::FaceSet& faces) const {
+  FaceFlux total;
+  faces.for_each([&](std::size_t, const core::Face& f, int) { total += flux(f); });
+  return total;
+}
+
+FaceFlux FaceTally::inflow(const core::FaceSet& faces) const {
+  FaceFlux in;
+  faces.for_each([&](std::size_t, const core::Face& f, int outward) {
+    if (outward == 0) throw Error("FaceTally::inflow: face " + face_text(f) + " bounds no box (unoriented)");
+    const FaceFlux& t = flux(f);
+    const double s = -static_cast<double>(outward);
+    in.mass += s * t.mass;
+    for (std::size_t d = 0; d < 3; ++d) in.momentum[d] += s * t.momentum[d];
+    in.energy += s * t.energy;
+  });
+  return in;
 }
 
 void FaceTally::reset() {

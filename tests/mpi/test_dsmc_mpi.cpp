@@ -35,6 +35,7 @@
 #include "fluctus/core/decomposition.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/migration.hpp"
@@ -89,8 +90,8 @@ std::vector<Particle> run_distributed(MPI_Comm comm, std::array<int, 3> split, c
   const core::Rng rng(31);
   Dsmc dsmc(domain, bc, p, std::make_unique<NtcHardSphere>(p, domain.local_cells()), rng);
   FaceTally tally(kHydro, p.mass);
-  tally.select_plane(0, 3);
-  tally.select_plane(1, 5);
+  tally.select(core::FaceSet::plane(tally.grid(), 0, 3));
+  tally.select(core::FaceSet::plane(tally.grid(), 1, 5));
   if (tally_mass) dsmc.set_face_tally(&tally);
   const auto n = static_cast<std::uint64_t>(kPerCell * static_cast<double>(kHydro.num_cells()));
   const auto r = static_cast<std::uint64_t>(dec.rank()), P = static_cast<std::uint64_t>(dec.size());
@@ -98,7 +99,7 @@ std::vector<Particle> run_distributed(MPI_Comm comm, std::array<int, 3> split, c
   dsmc.sort();
   for (int s = 0; s < steps; ++s) dsmc.step(0.5);
   if (sent) *sent = dsmc.migration_totals().sent;
-  if (tally_mass) *tally_mass = core::Comm(comm).sum(tally.plane_flux(0, 3).mass + tally.plane_flux(1, 5).mass);
+  if (tally_mass) *tally_mass = core::Comm(comm).sum(tally.sum(core::FaceSet::plane(tally.grid(), 0, 3)).mass + tally.sum(core::FaceSet::plane(tally.grid(), 1, 5)).mass);
   return gather(dsmc.store(), comm);
 }
 
@@ -108,14 +109,14 @@ std::vector<Particle> run_serial(const DomainBoundaries& bc, int steps, double* 
   const core::Rng rng(31);
   Dsmc dsmc(kHydro, bc, p, std::make_unique<NtcHardSphere>(p, kHydro), rng);
   FaceTally tally(kHydro, p.mass);
-  tally.select_plane(0, 3);
-  tally.select_plane(1, 5);
+  tally.select(core::FaceSet::plane(tally.grid(), 0, 3));
+  tally.select(core::FaceSet::plane(tally.grid(), 1, 5));
   if (tally_mass) dsmc.set_face_tally(&tally);
   const auto n = static_cast<std::uint64_t>(kPerCell * static_cast<double>(kHydro.num_cells()));
   init_gas(dsmc.store(), kHydro, gas(n), p.mass, rng, 0, n);
   dsmc.sort();
   for (int s = 0; s < steps; ++s) dsmc.step(0.5);
-  if (tally_mass) *tally_mass = tally.plane_flux(0, 3).mass + tally.plane_flux(1, 5).mass;
+  if (tally_mass) *tally_mass = tally.sum(core::FaceSet::plane(tally.grid(), 0, 3)).mass + tally.sum(core::FaceSet::plane(tally.grid(), 1, 5)).mass;
   return gather(dsmc.store(), MPI_COMM_SELF);
 }
 

@@ -14,6 +14,7 @@
 
 #include "fluctus/particles/boundary.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
@@ -128,7 +129,7 @@ inline std::vector<CouetteBatch> run_couette(const CouetteChannel& ch, const Dsm
   init_gas(dsmc.store(), cells, init, p.mass, rng, 0, ch.particles);
 
   FaceTally tally(cells, p.mass * p.n_eff);  // physical mass per simulation particle
-  for (int k = 0; k <= ch.cells; ++k) tally.select_plane(1, k);
+  for (int k = 0; k <= ch.cells; ++k) tally.select(core::FaceSet::plane(tally.grid(), 1, k));
   HydroSampler sampler(cells, p.mass, p.n_eff);
   const auto step = [&](bool tallied) {
     const auto s = static_cast<std::uint32_t>(dsmc.step_count());
@@ -156,7 +157,7 @@ inline std::vector<CouetteBatch> run_couette(const CouetteChannel& ch, const Dsm
     const double t = ch.per_batch * ch.dt;
     CouetteBatch r;
     for (int k = 0; k <= ch.cells; ++k) {
-      const double f = tally.plane_flux(1, k).momentum[0] / (area * t);
+      const double f = tally.sum(core::FaceSet::plane(tally.grid(), 1, k)).momentum[0] / (area * t);
       r.stress_kinetic += (k == 0 || k == ch.cells ? 0.5 : 1.0) * f / ch.cells;
       if (k == 0 || k == ch.cells) r.stress_wall += 0.5 * f;
     }

@@ -57,6 +57,7 @@
 
 #include "fluctus/particles/boundary.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
@@ -141,7 +142,7 @@ Result run(const Channel& ch, bool couette) {
     dsmc.store().v(0)[i] += 0.8 * ch.u_wall * (2.0 * dsmc.store().x(1)[i] / ch.width - 1.0);
 
   FaceTally tally(cells, p.mass * p.n_eff);  // physical mass per simulation particle
-  for (int k = 0; k <= ch.cells; ++k) tally.select_plane(1, k);
+  for (int k = 0; k <= ch.cells; ++k) tally.select(core::FaceSet::plane(tally.grid(), 1, k));
   HydroSampler sampler(cells, p.mass, p.n_eff);
   const CellIndexer indexer(cells);
 
@@ -167,7 +168,7 @@ Result run(const Channel& ch, bool couette) {
     // Flux per unit area (1 × 1) and time, averaged over the planes.
     double flux = 0;
     for (int k = 0; k <= ch.cells; ++k) {
-      const FaceFlux f = tally.plane_flux(1, k);
+      const FaceFlux f = tally.sum(core::FaceSet::plane(tally.grid(), 1, k));
       flux += (couette ? f.momentum[0] : f.energy) / (ch.cells + 1);
     }
     flux /= ch.per_batch * dt;

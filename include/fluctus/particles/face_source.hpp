@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/core/grid.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/boundary.hpp"
@@ -44,11 +45,11 @@ struct HalfRangeFlux {
 
 /// \brief A source on (part of) one domain face.
 struct FaceSourceParams {
-  int axis = 0;  ///< the face normal (0..2)
-  int side = 0;  ///< 0: the low face of `axis`, 1: the high face
-  /// \brief The face rectangle along the two other axes in increasing order
-  /// (axis 0: y, z; 1: x, z; 2: x, y), [lo, hi) (length units).
-  std::array<double, 2> lo{0, 0}, hi{0, 0};
+  /// \brief The faces the gas enters through: one rectangle of faces of the
+  /// particle cells (core::FaceSet::plane or rect) on plane 0 of its axis (the
+  /// low domain face: molecules enter moving +axis) or plane cells(axis) (the
+  /// high one: moving −axis).
+  core::FaceSet faces;
   double number_density = 0.0;  ///< n of the gas outside (molecules per volume)
   /// \brief The gas outside: k_B T, u and, for a Chapman–Enskog source, q and τ
   /// (all zero: a Maxwellian).
@@ -86,6 +87,9 @@ class FaceSource {
   FaceSource(const core::Grid& cells, const FaceSourceParams& params, const DsmcParams& gas);
 
   [[nodiscard]] const FaceSourceParams& params() const { return params_; }
+  /// \brief The face normal (0..2) and side (0: the low face, 1: the high face).
+  [[nodiscard]] int axis() const { return axis_; }
+  [[nodiscard]] int side() const { return side_; }
   /// \brief Mean simulation particles injected per step of length dt.
   [[nodiscard]] double mean_count(double dt) const { return rate_ * dt; }
   /// \brief The one-sided flux of the source's gas (per unit area and time, physical).
@@ -102,6 +106,10 @@ class FaceSource {
  private:
   core::Grid cells_;
   FaceSourceParams params_;
+  int axis_ = 0, side_ = 0;
+  /// The rectangle along the two other axes in increasing order (axis 0: y, z;
+  /// 1: x, z; 2: x, y), [lo, hi) (length units).
+  std::array<double, 2> lo_{0, 0}, hi_{0, 0};
   DsmcParams gas_;
   ChapmanEnskogSampler ce_;
   bool maxwellian_only_;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/core/grid.hpp"
 
 namespace fluctus::particles {
@@ -32,18 +33,17 @@ struct FaceFlux {
 /// the hydro cells over a refined particle grid, or the particle cells
 /// themselves). The tally grid must cover the particle box exactly.
 ///
-/// Faces are named (axis, plane, ia, ib): plane k of axis d lies at
-/// origin(d) + k dx(d), k = 0..cells(d); (ia, ib) are the face's cell indices
-/// along the two other axes in increasing order (axis 0: y, z; axis 1: x, z;
-/// axis 2: x, y). Planes 0 and cells(d) are the domain faces: there the
-/// streaming counts every event — a particle leaving through an open face, a
-/// wall hit as an outward then an inward crossing (so a wall face tallies the
-/// momentum and energy the wall exchanged), a periodic wrap as one crossing of
-/// plane 0 (in a periodic direction plane cells(d) is plane 0 and never
-/// counts) — and a FaceSource counts every particle it injects. Interior
-/// planes count each flight that crosses them, with a particle on a plane
-/// belonging to the cell above it (the CellIndexer rule), so the tally through
-/// a closed set of faces equals, to round-off, the change of what lies inside.
+/// Faces are core::Face of the tally grid (planes 0..cells(d) of axis d, the
+/// transverse cells picking the face), selected as core::FaceSet. Planes 0 and
+/// cells(d) are the domain faces: there the streaming counts every event — a
+/// particle leaving through an open face, a wall hit as an outward then an
+/// inward crossing (so a wall face tallies the momentum and energy the wall
+/// exchanged), a periodic wrap as one crossing of plane 0 (in a periodic
+/// direction plane cells(d) is plane 0 and never counts) — and a FaceSource
+/// counts every particle it injects. Interior planes count each flight that
+/// crosses them, with a particle on a plane belonging to the cell above it (the
+/// CellIndexer rule), so the tally through a closed set of faces equals, to
+/// round-off, the change of what lies inside (inflow()).
 class FaceTally {
  public:
   /// \param faces the tally grid (same origin and lengths as the particle cells)
@@ -54,17 +54,20 @@ class FaceTally {
   [[nodiscard]] const core::Grid& grid() const { return grid_; }
   [[nodiscard]] double particle_mass() const { return w_; }
 
-  /// \brief Tallies one face; throws Error if it does not exist. Selecting twice is harmless.
-  void select_face(int axis, int plane, int ia, int ib);
-  /// \brief Tallies every face of plane `plane` of `axis`.
-  void select_plane(int axis, int plane);
-  [[nodiscard]] bool selected(int axis, int plane, int ia, int ib) const;
+  /// \brief Tallies every face of `faces` (faces of the tally grid); throws
+  /// Error if one does not exist. Selecting a face twice is harmless.
+  void select(const core::FaceSet& faces);
+  [[nodiscard]] bool selected(const core::Face& face) const;
   [[nodiscard]] std::size_t num_selected() const { return flux_.size(); }
 
   /// \brief The tally of one selected face (throws Error if it is not selected).
-  [[nodiscard]] const FaceFlux& flux(int axis, int plane, int ia, int ib) const;
-  /// \brief Sum over the selected faces of one plane.
-  [[nodiscard]] FaceFlux plane_flux(int axis, int plane) const;
+  [[nodiscard]] const FaceFlux& flux(const core::Face& face) const;
+  /// \brief Σ over `faces` (each selected, else Error) of the tallies along +axis.
+  [[nodiscard]] FaceFlux sum(const core::FaceSet& faces) const;
+  /// \brief What entered the box `faces` bound: Σ −outward × tally over the
+  /// oriented faces of a core::FaceSet::box_boundary (Error for an unoriented or
+  /// unselected face).
+  [[nodiscard]] FaceFlux inflow(const core::FaceSet& faces) const;
   /// \brief Zeroes every tally (the selection stays).
   void reset();
 
@@ -96,6 +99,8 @@ class FaceTally {
  private:
   void record_planes(int d, int i0, int i1, const double* x0, const double* v);
   [[nodiscard]] std::int32_t slot(int axis, int plane, int ia, int ib) const;
+  [[nodiscard]] bool exists(const core::Face& face) const;
+  [[nodiscard]] std::int32_t slot(const core::Face& face) const;
   void add(std::int32_t s, const double* v, double sign);
 
   core::Grid grid_;
@@ -103,7 +108,8 @@ class FaceTally {
   std::array<double, 3> lo_{}, dx_{}, inv_dx_{};
   std::array<int, 3> n_{};
   std::array<bool, 3> any_{false, false, false};  // a face of this axis is selected
-  // slots_[d][plane * n_a n_b + ia + n_a ib]: index into flux_, or -1.
+  // slots_[d][plane * n_a n_b + ia + n_a ib] (ia, ib the transverse cells in
+  // increasing axis order): index into flux_, or -1.
   std::array<std::vector<std::int32_t>, 3> slots_;
   std::vector<FaceFlux> flux_;
 };

@@ -24,6 +24,7 @@
 #include "fluctus/particles/boundary.hpp"
 #include "fluctus/particles/dsmc.hpp"
 #include "fluctus/particles/face_source.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
@@ -66,13 +67,10 @@ void check_side_balance(const DomainBoundaries& bc, bool walls) {
   const CellIndexer indexer(cells);
   FaceTally tally(cells, 1.0);
   const int c = 3;
-  tally.select_plane(0, 0);  // the periodic seam
-  tally.select_plane(0, c);
-  if (walls)
-    for (int axis = 1; axis < 3; ++axis)
-      for (int plane : {0, cells.cells(axis)})
-        for (int ib = 0; ib < cells.cells(axis == 1 ? 2 : 1); ++ib)
-          for (int ia = 0; ia < c; ++ia) tally.select_face(axis, plane, ia, ib);
+  // The side's boundary: the periodic seam (plane 0) and plane c of x, and with
+  // walls the wall faces of the side along y and z.
+  const core::FaceSet side = core::FaceSet::box_boundary(cells, core::Box{{0, 0, 0}, {c, 4, 3}}, {true, !walls, !walls});
+  tally.select(side);
   double scale = 0;
   std::uint64_t crossings = 0;
   for (std::uint32_t step = 0; step < 40; ++step) {
@@ -84,18 +82,7 @@ void check_side_balance(const DomainBoundaries& bc, bool walls) {
     model.collide(store, CollisionContext{cells, rng, step, 0.3});
     const Content after = side_content(store, tally, c);
     // Into the side: +axis flux through its low faces, −axis through its high ones.
-    FaceFlux in = tally.plane_flux(0, 0);
-    const FaceFlux out_c = tally.plane_flux(0, c);
-    in.mass -= out_c.mass;
-    in.energy -= out_c.energy;
-    for (int d = 0; d < 3; ++d) in.momentum[d] -= out_c.momentum[d];
-    if (walls)
-      for (int axis = 1; axis < 3; ++axis) {
-        const FaceFlux lo = tally.plane_flux(axis, 0), hi = tally.plane_flux(axis, cells.cells(axis));
-        in.mass += lo.mass - hi.mass;
-        in.energy += lo.energy - hi.energy;
-        for (int d = 0; d < 3; ++d) in.momentum[d] += lo.momentum[d] - hi.momentum[d];
-      }
+    const FaceFlux in = tally.inflow(side);
     scale = std::max(scale, before.energy);
     EXPECT_EQ(after.mass - before.mass, in.mass) << "step " << step;
     EXPECT_NEAR(after.energy - before.energy, in.energy, 1e-12 * before.energy) << "step " << step;
@@ -129,8 +116,8 @@ TEST(FaceTally, DsmcStepTalliesThroughItsHook) {
   init.velocity = {0.3, 0, 0};
   init_maxwellian(dsmc.store(), cells, init, p.mass, rng);
   FaceTally tally(cells, 1.0);
-  tally.select_plane(0, 0);
-  tally.select_plane(0, 2);
+  tally.select(core::FaceSet::plane(tally.grid(), 0, 0));
+  tally.select(core::FaceSet::plane(tally.grid(), 0, 2));
   dsmc.set_face_tally(&tally);
   EXPECT_EQ(dsmc.face_tally(), &tally);
   for (int s = 0; s < 20; ++s) {
@@ -138,7 +125,7 @@ TEST(FaceTally, DsmcStepTalliesThroughItsHook) {
     tally.reset();
     dsmc.step(0.4);
     const Content after = side_content(dsmc.store(), tally, 2);
-    const FaceFlux in = tally.plane_flux(0, 0), out = tally.plane_flux(0, 2);
+    const FaceFlux in = tally.sum(core::FaceSet::plane(tally.grid(), 0, 0)), out = tally.sum(core::FaceSet::plane(tally.grid(), 0, 2));
     EXPECT_EQ(after.mass - before.mass, in.mass - out.mass);
     EXPECT_NEAR(after.momentum[0] - before.momentum[0], in.momentum[0] - out.momentum[0], 1e-12 * before.energy);
     EXPECT_NEAR(after.energy - before.energy, in.energy - out.energy, 1e-12 * before.energy);
@@ -151,12 +138,15 @@ TEST(FaceTally, DsmcStepTalliesThroughItsHook) {
 TEST(FaceTally, RejectsBadFacesAndGrids) {
   const core::Grid cells({4, 4, 4}, {4.0, 4.0, 4.0});
   FaceTally t(cells, 1.0);
-  EXPECT_THROW(t.select_face(0, 5, 0, 0), Error);
-  EXPECT_THROW(t.select_face(3, 0, 0, 0), Error);
-  EXPECT_THROW((void)t.flux(0, 1, 0, 0), Error);
-  t.select_face(0, 1, 2, 3);
-  EXPECT_TRUE(t.selected(0, 1, 2, 3));
-  EXPECT_FALSE(t.selected(0, 1, 3, 2));
+  const core::Grid other({4, 4, 6}, {4.0, 4.0, 6.0});
+  EXPECT_THROW(t.select(core::FaceSet::single(other, {2, {0, 0, 5}})), Error);  // not a face of t's grid
+  EXPECT_THROW((void)t.flux({0, {1, 0, 0}}), Error);
+  EXPECT_THROW((void)t.sum(core::FaceSet::plane(cells, 0, 1)), Error);
+  t.select(core::FaceSet::single(cells, {0, {1, 2, 3}}));
+  EXPECT_TRUE(t.selected({0, {1, 2, 3}}));
+  EXPECT_FALSE(t.selected({0, {1, 3, 2}}));
+  EXPECT_FALSE(t.selected({0, {5, 0, 0}}));
+  EXPECT_THROW((void)t.inflow(core::FaceSet::single(cells, {0, {1, 2, 3}})), Error);  // unoriented
   ParticleStore s(64);
   FaceTally wrong(core::Grid({2, 2, 2}, {4.0, 4.0, 5.0}), 1.0);
   const core::Rng rng(1);
@@ -175,17 +165,17 @@ TEST(OpenFace, RemovesLeavingParticlesAndTalliesThem) {
   bc.face[1] = {FaceBoundary::periodic(), FaceBoundary::periodic()};
   EXPECT_NO_THROW(bc.validate());
   FaceTally t(cells, 2.0);
-  t.select_plane(0, 2);
-  t.select_plane(2, 0);
+  t.select(core::FaceSet::plane(t.grid(), 0, 2));
+  t.select(core::FaceSet::plane(t.grid(), 2, 0));
   const core::Rng rng(1);
   const StreamStats st = stream(s, cells, bc, 0.5, 1.0, rng, 0, &t);
   EXPECT_EQ(st.removed, 2u);
   EXPECT_EQ(st.wraps, 1u);
   ASSERT_EQ(s.size(), 2u);
-  EXPECT_EQ(t.plane_flux(0, 2).mass, 2.0);
-  EXPECT_EQ(t.plane_flux(0, 2).momentum[0], 2.0);
-  EXPECT_EQ(t.plane_flux(2, 0).mass, -2.0);
-  EXPECT_EQ(t.plane_flux(2, 0).energy, -1.0);
+  EXPECT_EQ(t.sum(core::FaceSet::plane(t.grid(), 0, 2)).mass, 2.0);
+  EXPECT_EQ(t.sum(core::FaceSet::plane(t.grid(), 0, 2)).momentum[0], 2.0);
+  EXPECT_EQ(t.sum(core::FaceSet::plane(t.grid(), 2, 0)).mass, -2.0);
+  EXPECT_EQ(t.sum(core::FaceSet::plane(t.grid(), 2, 0)).energy, -1.0);
   // The survivors' recorded cells are right (the sort uses them).
   const CellIndexer indexer(cells);
   s.sort_by_cell(indexer);
@@ -236,7 +226,7 @@ InflowResult measure_inflow(int side, std::array<double, 3> u, bool flux_weighte
   const DomainBoundaries bc = DomainBoundaries::all(FaceBoundary::open());
   const core::Rng rng(5);
   FaceTally tally(cells, 1.0);
-  tally.select_plane(0, side == 0 ? 0 : 3);
+  tally.select(core::FaceSet::plane(tally.grid(), 0, side == 0 ? 0 : 3));
   const double dt = 0.05, area = 4.0;
   const int steps = 4000;
   const int t = 1;  // a tangential component
@@ -247,7 +237,7 @@ InflowResult measure_inflow(int side, std::array<double, 3> u, bool flux_weighte
     store.clear();
     tally.reset();
     src.inject(store, dt, static_cast<std::uint32_t>(s), next_id, rng, bc, &tally);
-    const FaceFlux f = tally.plane_flux(0, side == 0 ? 0 : 3);
+    const FaceFlux f = tally.sum(core::FaceSet::plane(tally.grid(), 0, side == 0 ? 0 : 3));
     // Per unit area and time, physical (× N_ef). The tally is signed along +x:
     // at the high face the injected totals are minus the tally.
     const double w = gas.n_eff / (area * dt);
@@ -368,8 +358,8 @@ TEST(FaceSource, OpenBoxContentChangesByItsFaceTally) {
     }
   FaceTally tally(cells, 1.0);
   for (int axis = 0; axis < 3; ++axis) {
-    tally.select_plane(axis, 0);
-    tally.select_plane(axis, cells.cells(axis));
+    tally.select(core::FaceSet::plane(tally.grid(), axis, 0));
+    tally.select(core::FaceSet::plane(tally.grid(), axis, cells.cells(axis)));
   }
   const core::Rng rng(9);
   ParticleStore store(static_cast<std::size_t>(cells.num_cells()));
@@ -386,7 +376,7 @@ TEST(FaceSource, OpenBoxContentChangesByItsFaceTally) {
     const ParticleTotals after = totals(store, 1.0);
     FaceFlux in;
     for (int axis = 0; axis < 3; ++axis) {
-      const FaceFlux lo = tally.plane_flux(axis, 0), hi = tally.plane_flux(axis, cells.cells(axis));
+      const FaceFlux lo = tally.sum(core::FaceSet::plane(tally.grid(), axis, 0)), hi = tally.sum(core::FaceSet::plane(tally.grid(), axis, cells.cells(axis)));
       in.mass += lo.mass - hi.mass;
       in.energy += lo.energy - hi.energy;
       for (int d = 0; d < 3; ++d) in.momentum[d] += lo.momentum[d] - hi.momentum[d];
