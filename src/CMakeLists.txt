@@ -53,6 +53,8 @@ add_library(fluctus
   sim/noise_probe.cpp
   sim/continuum.cpp
   sim/structure_factor_probe.cpp
+  sim/particles_deck.cpp
+  sim/particle_engine.cpp
   sim/particles.cpp
 )
 add_library(fluctus::fluctus ALIAS fluctus)

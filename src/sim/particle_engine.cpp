@@ -1,0 +1,282 @@
+/// \file particle_engine.cpp
+/// \brief The particle fluid of a deck: engine, initial gas, sampling onto the hydro cells, checkpoint.
+#include "fluctus/sim/particle_engine.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "fluctus/core/error.hpp"
+#include "fluctus/io/h5_file.hpp"
+#include "fluctus/particles/cell_list.hpp"
+#include "fluctus/particles/ntc_hard_sphere.hpp"
+#include "fluctus/particles/sampling.hpp"
+
+namespace fluctus::sim {
+
+namespace {
+
+constexpr const char* kStateNames[8] = {"x", "y", "z", "vx", "vy", "vz", "id", "species"};
+
+// The store's arrays as gathered datasets under `group` (rank order; any rank
+// count reads them back whole).
+void write_store(io::H5File& file, const std::string& group, const particles::ParticleStore& s) {
+  std::vector<double> a(s.size());
+  for (int d = 0; d < 6; ++d) {
+    const double* src = d < 3 ? s.x(d) : s.v(d - 3);
+    std::copy(src, src + s.size(), a.begin());
+    file.write_gathered(group + "/" + kStateNames[d], a);
+  }
+  std::vector<std::int64_t> b(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) b[i] = static_cast<std::int64_t>(s.id()[i]);
+  file.write_gathered(group + "/id", b);
+  for (std::size_t i = 0; i < s.size(); ++i) b[i] = s.species()[i];
+  file.write_gathered(group + "/species", b);
+}
+
+}  // namespace
+
+ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& timers, const ParticlesParams& params,
+                               const particles::DomainBoundaries& bc, std::uint32_t seed,
+                               const std::string& phase_prefix)
+    : dec_(&dec),
+      timers_(&timers),
+      phases_{timers.phase(phase_prefix + ".stream"), timers.phase(phase_prefix + ".sort"),
+              timers.phase(phase_prefix + ".collide")},
+      params_(params),
+      domain_(dec, params.refinement),
+      rng_(seed),
+      now_(dec.make_field(particles::hydro_species_component_names(), 0)),
+      sum_(dec.make_field(particles::hydro_species_component_names(), 0)) {
+  std::unique_ptr<particles::CollisionModel> model;
+  if (params_.collision_model != "none")
+    model = particle_collision_models().create(params_.collision_model, params_.dsmc, domain_.local_cells());
+  if (params_.collision_model == "idsmc" || params_.collision_model == "shsd") {
+    // Checked here, not at the first step: periodic lengths >= 2 d and rank
+    // blocks that are unions of the pair search cells (throws kConfig).
+    std::array<bool, 3> periodic{};
+    for (std::size_t d = 0; d < 3; ++d) periodic[d] = bc.face[d][0].kind == particles::BoundaryKind::kPeriodic;
+    (void)particles::CellList(domain_, params_.dsmc.diameter, periodic);
+  }
+  dsmc_ = std::make_unique<particles::Dsmc>(domain_, bc, params_.dsmc, std::move(model), rng_);
+  // Every rank draws an equal slice of the ids; the migration in sort() sends
+  // each particle to its cell's owner (the gas does not depend on the rank count).
+  const auto N = params_.init.num_particles;
+  const auto r = static_cast<std::uint64_t>(domain_.rank()), P = static_cast<std::uint64_t>(domain_.size());
+  const auto slice = [N, P](std::uint64_t q) { return N / P * q + std::min(q, N % P); };
+  const std::uint64_t begin = slice(r), end = slice(r + 1);
+  particles::init_gas(dsmc_->store(), domain_.global_cells(), params_.init, params_.dsmc.mass, rng_, begin, end);
+  dsmc_->sort();
+}
+
+double ParticleEngine::suggested_dt() const {
+  // τ = λ / ⟨v⟩ with λ = 1/(√2 π n d²), ⟨v⟩ = sqrt(8 k_B T/(π m)) (PHYSICS.md §1),
+  // at the hottest, densest end of the initial profiles. The grid-free models
+  // collide at χ times the hard-sphere rate of their diameter D (both:
+  // n π D² χ ⟨v_r⟩ per particle; docs/theory.md), so their λ has χ D².
+  const auto& g = params_.init;
+  const double m = params_.dsmc.mass, d = params_.dsmc.diameter;
+  const bool grid_free = params_.collision_model == "idsmc" || params_.collision_model == "shsd";
+  const double sigma = (grid_free && params_.dsmc.chi > 0.0 ? params_.dsmc.chi : 1.0) * d * d;
+  const double rho_max = params_.mean_density * 2.0 * std::fmax(g.density_lo, g.density_hi) / (g.density_lo + g.density_hi);
+  const double n = rho_max / m;
+  const double lambda = 1.0 / (std::sqrt(2.0) * std::numbers::pi * n * sigma);
+  const double v = std::sqrt(8.0 * std::fmax(g.k_B_T_lo, g.k_B_T_hi) / (std::numbers::pi * m));
+  return params_.dt_over_tau * lambda / v;
+}
+
+void ParticleEngine::advance(std::uint64_t key, double dt) {
+  dsmc_->set_step_count(key);
+  const auto t0 = std::chrono::steady_clock::now();
+  (void)dsmc_->stream(dt);
+  const auto t1 = std::chrono::steady_clock::now();
+  dsmc_->sort();
+  const auto t2 = std::chrono::steady_clock::now();
+  (void)dsmc_->collide(dt);
+  const auto t3 = std::chrono::steady_clock::now();
+  timers_->add(phases_[0], std::chrono::duration<double>(t1 - t0).count());
+  timers_->add(phases_[1], std::chrono::duration<double>(t2 - t1).count());
+  timers_->add(phases_[2], std::chrono::duration<double>(t3 - t2).count());
+  now_valid_ = false;
+}
+
+void ParticleEngine::accumulate() {
+  sample_now();
+  for (int c = 0; c < sum_.num_components(); ++c) {
+    double* s = sum_.component(c);
+    const double* x = now_.component(c);
+    for (std::size_t i = 0; i < sum_.component_stride(); ++i) s[i] += x[i];
+  }
+  ++samples_;
+}
+
+void ParticleEngine::sample_now() const {
+  if (now_valid_) return;
+  particles::sample_onto_hydro(dsmc_->store(), dsmc_->cells(), domain_.refinement(), params_.dsmc.mass,
+                               params_.dsmc.n_eff, now_);
+  now_valid_ = true;
+}
+
+const core::Field& ParticleEngine::sampled() const {
+  sample_now();
+  return now_;
+}
+
+core::Field ParticleEngine::averages() const {
+  core::Field out = sum_;
+  const double inv = samples_ > 0 ? 1.0 / static_cast<double>(samples_) : 0.0;
+  for (int c = 0; c < out.num_components(); ++c) {
+    double* s = out.component(c);
+    for (std::size_t i = 0; i < out.component_stride(); ++i) s[i] *= inv;
+  }
+  return out;
+}
+
+void ParticleEngine::observables(const std::string& prefix, std::vector<std::pair<std::string, double>>& out) const {
+  const core::Comm comm = dec_->comm();
+  const particles::ParticleStore& s = dsmc_->store();
+  const auto tot = particles::totals(s, params_.dsmc.mass);
+  std::int64_t species1 = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) species1 += s.species()[i] == 1 ? 1 : 0;
+  const double w = params_.dsmc.n_eff;  // molecules per simulation particle
+  std::vector<double> v{static_cast<double>(tot.count), tot.momentum[0], tot.momentum[1], tot.momentum[2],
+                        tot.kinetic_energy, static_cast<double>(species1),
+                        static_cast<double>(dsmc_->collision_totals().collisions)};
+  comm.sum_in_place(v);
+  out.emplace_back(prefix + ".count", v[0]);
+  out.emplace_back(prefix + ".mass", w * params_.dsmc.mass * v[0]);
+  out.emplace_back(prefix + ".momentum_x", w * v[1]);
+  out.emplace_back(prefix + ".momentum_y", w * v[2]);
+  out.emplace_back(prefix + ".momentum_z", w * v[3]);
+  out.emplace_back(prefix + ".energy", w * v[4]);
+  out.emplace_back(prefix + ".species_mass", w * params_.dsmc.mass * v[5]);
+  out.emplace_back(prefix + ".collisions", v[6]);
+}
+
+void ParticleEngine::write_particles(io::H5File& file, const std::string& group) const {
+  write_store(file, group, dsmc_->store());
+}
+
+void ParticleEngine::save(io::H5File& file, const std::string& group) const {
+  file.create_group(group);
+  write_store(file, group + "/store", dsmc_->store());
+  file.write_attribute(group, "samples", samples_);
+  // Collision totals: global sums (a restart on another rank count gives them to rank 0).
+  const core::Comm comm = dec_->comm();
+  file.write_attribute(group, "collisions",
+                       comm.sum(static_cast<std::int64_t>(dsmc_->collision_totals().collisions)));
+  file.write_attribute(group, "candidates",
+                       comm.sum(static_cast<std::int64_t>(dsmc_->collision_totals().candidates)));
+  for (int c = 0; c < sum_.num_components(); ++c)
+    file.write_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_,
+                     c, *dec_);
+  // Per-cell model state (NTC: v_r,max and the candidate remainder), keyed by global cell id.
+  if (const auto* ntc = dynamic_cast<const particles::NtcHardSphere*>(dsmc_->model())) {
+    std::vector<std::int64_t> ids(ntc->vr_max().size());
+    for (std::size_t c = 0; c < ids.size(); ++c) ids[c] = static_cast<std::int64_t>(domain_.global_cell_id(c));
+    file.write_gathered(group + "/cell_id", ids);
+    file.write_gathered(group + "/vr_max", ntc->vr_max());
+    file.write_gathered(group + "/remainder", ntc->remainder());
+  }
+}
+
+void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
+  // Whole arrays on every rank, this rank's slice into the store, then the
+  // migration sends each particle to its owner: any rank count can restart.
+  const std::string g = group + "/store";
+  std::vector<std::vector<double>> a(6);
+  for (int d = 0; d < 6; ++d) a[static_cast<std::size_t>(d)] = file.read_vector_double(g + "/" + kStateNames[d]);
+  const std::vector<std::int64_t> id = file.read_vector_int(g + "/id");
+  const std::vector<std::int64_t> sp = file.read_vector_int(g + "/species");
+  const std::size_t N = id.size();
+  for (const auto& v : a)
+    if (v.size() != N) throw Error(ErrorKind::kIo, file.path(), "particle arrays of different lengths in " + g);
+  const auto r = static_cast<std::size_t>(domain_.rank()), P = static_cast<std::size_t>(domain_.size());
+  const std::size_t b = N * r / P, e = N * (r + 1) / P;
+  particles::ParticleStore& s = dsmc_->store();
+  s.resize(e - b);
+  for (std::size_t i = b; i < e; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      s.x(d)[i - b] = a[static_cast<std::size_t>(d)][i];
+      s.v(d)[i - b] = a[static_cast<std::size_t>(d) + 3][i];
+    }
+    s.id()[i - b] = static_cast<std::uint64_t>(id[i]);
+    s.species()[i - b] = static_cast<std::uint8_t>(sp[i]);
+  }
+  dsmc_->sort();
+  samples_ = file.read_attribute_int(group, "samples");
+  particles::CollisionStats tot;
+  if (domain_.rank() == 0) {
+    tot.collisions = static_cast<std::uint64_t>(file.read_attribute_int(group, "collisions"));
+    tot.candidates = static_cast<std::uint64_t>(file.read_attribute_int(group, "candidates"));
+  }
+  dsmc_->set_collision_totals(tot);
+  for (int c = 0; c < sum_.num_components(); ++c)
+    file.read_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_, c,
+                    *dec_);
+  if (auto* ntc = dynamic_cast<particles::NtcHardSphere*>(dsmc_->model())) {
+    if (!file.exists(group + "/cell_id"))
+      throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no collision-model state");
+    const std::vector<std::int64_t> ids = file.read_vector_int(group + "/cell_id");
+    const std::vector<double> vr = file.read_vector_double(group + "/vr_max");
+    const std::vector<double> rem = file.read_vector_double(group + "/remainder");
+    std::vector<double> my_vr(ntc->vr_max()), my_rem(ntc->remainder());
+    const core::Grid& G = domain_.global_cells();
+    const core::Box& box = domain_.local_box();
+    for (std::size_t q = 0; q < ids.size(); ++q) {
+      const std::int64_t gid = ids[q];
+      const int i = static_cast<int>(gid % G.cells(0)), j = static_cast<int>((gid / G.cells(0)) % G.cells(1)),
+                k = static_cast<int>(gid / (static_cast<std::int64_t>(G.cells(0)) * G.cells(1)));
+      if (!box.contains(i, j, k)) continue;
+      const auto local = static_cast<std::size_t>(((k - box.lo[2]) * box.n[1] + (j - box.lo[1])) * box.n[0] +
+                                                  (i - box.lo[0]));
+      my_vr[local] = vr[q];
+      my_rem[local] = rem[q];
+    }
+    ntc->set_state(std::move(my_vr), std::move(my_rem));
+  }
+  now_valid_ = false;
+}
+
+std::optional<Fault> ParticleEngine::check(std::int64_t step) const {
+  // One vectorisable pass: a NaN or inf anywhere makes the sum non-finite.
+  const particles::ParticleStore& s = dsmc_->store();
+  double sum = 0;
+  for (int d = 0; d < 3; ++d) {
+    const double* v = s.v(d);
+    for (std::size_t i = 0; i < s.size(); ++i) sum += v[i] * v[i];
+  }
+  if (std::isfinite(sum)) return std::nullopt;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (int d = 0; d < 3; ++d)
+      if (!std::isfinite(s.v(d)[i]) || !std::isfinite(s.x(d)[i]))
+        return Fault{"step " + std::to_string(step) + ", particle id " + std::to_string(s.id()[i]),
+                     "particles: velocity or position is not finite (NaN or inf)"};
+  return Fault{"step " + std::to_string(step), "particles: kinetic energy is not finite"};
+}
+
+std::uint64_t particle_step_key(std::int64_t step, int substep, int substeps) {
+  if (step < 0 || substeps < 1 || substep < 0 || substep >= substeps)
+    throw Error("particle_step_key: step " + std::to_string(step) + ", substep " + std::to_string(substep) + " of " +
+                std::to_string(substeps));
+  const auto key = static_cast<std::uint64_t>(step) * static_cast<std::uint64_t>(substeps) +
+                   static_cast<std::uint64_t>(substep);
+  if (key > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorKind::kRuntime, "step " + std::to_string(step),
+                "particle step key " + std::to_string(key) + " beyond 2^32 - 1 (the random numbers take 32 bits)");
+  return key;
+}
+
+void check_particle_step_keys(const core::Config& config, int substeps, const std::string& key) {
+  const auto steps = static_cast<std::uint64_t>(config.get_int("run.steps"));
+  const std::uint64_t limit = std::uint64_t{std::numeric_limits<std::uint32_t>::max()} + 1;
+  if (substeps < 1 || steps * static_cast<std::uint64_t>(substeps) > limit)
+    config.fail(key, std::to_string(substeps) + " particle substeps per step over run.steps = " +
+                         std::to_string(steps) + " steps give more than 2^32 particle steps (the random numbers "
+                         "key a particle step by 32 bits): fewer substeps or fewer steps");
+}
+
+}  // namespace fluctus::sim
