@@ -48,7 +48,7 @@ add_library(fluctus
   llns/staggered_rk3.cpp
   llns/initial_state.cpp
   particles/particle_store.cpp particles/boundary.cpp particles/collision_model.cpp particles/ntc_hard_sphere.cpp particles/sampling.cpp particles/initial_state.cpp particles/dsmc.cpp
-  particles/face_tally.cpp particles/face_source.cpp particles/chapman_enskog.cpp
+  particles/face_tally.cpp particles/face_source.cpp particles/stress_sampler.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
   sim/registry.cpp

@@ -2,34 +2,14 @@
 /// \brief Cell sums of mass, momentum and energy.
 #include "fluctus/particles/sampling.hpp"
 
-#include <iterator>
 #include <vector>
 
 #include "fluctus/core/error.hpp"
+#include "id_order.hpp"
 
 namespace fluctus::particles {
 
-namespace {
-
-// A cell's slots in id order, so that the sums (rounded in that order) are the
-// same however the cell's particles are stored, on any rank count. Cells of
-// up to 64 particles use a buffer on the stack, larger ones a vector that
-// keeps its capacity between cells.
-struct IdOrder {
-  std::uint32_t small[64];
-  std::vector<std::uint32_t> large;
-  const std::uint32_t* of(const ParticleStore& store, std::size_t c) {
-    std::uint32_t* out = small;
-    if (store.cell_count(c) > std::size(small)) {
-      if (large.size() < store.cell_count(c)) large.resize(2 * store.cell_count(c));
-      out = large.data();
-    }
-    store.cell_id_order(c, out);
-    return out;
-  }
-};
-
-}  // namespace
+using detail::IdOrder;
 
 const std::vector<std::string>& hydro_component_names() {
   static const std::vector<std::string> kNames{"rho", "jx", "jy", "jz", "E"};

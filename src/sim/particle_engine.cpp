@@ -62,6 +62,22 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
     (void)particles::CellList(domain_, params_.dsmc.diameter, periodic);
   }
   dsmc_ = std::make_unique<particles::Dsmc>(domain_, bc, params_.dsmc, std::move(model), rng_);
+  if (params_.tally_axis >= 0) {
+    const core::Grid& hydro = dec.grid();
+    const int a = params_.tally_axis;
+    for (int k = 0; k <= hydro.cells(a); ++k)
+      if (k < hydro.cells(a) || !dec.periodic(a)) tally_faces_.add(core::FaceSet::plane(hydro, a, k));
+    tally_ = std::make_unique<particles::FaceTally>(hydro, params_.dsmc.mass * params_.dsmc.n_eff);
+    tally_->select(tally_faces_);
+    tally_sum_.assign(5 * tally_faces_.size(), 0.0);
+    tally_out_ = dec.make_field({"mass", "jx", "jy", "jz", "energy"}, 0);
+    dsmc_->set_face_tally(tally_.get());
+  }
+  if (params_.sample_stress) {
+    stress_ = std::make_unique<particles::StressSampler>(dec, domain_.local_cells(), params_.refinement,
+                                                         params_.dsmc.mass, params_.dsmc.n_eff);
+    collisional_ = dsmc_->model() != nullptr && dsmc_->model()->record_cell_virial(&stress_->virial());
+  }
   // Every rank draws an equal slice of the ids; the migration in sort() sends
   // each particle to its cell's owner (the gas does not depend on the rank count).
   const auto N = params_.init.num_particles;
@@ -90,13 +106,28 @@ double ParticleEngine::suggested_dt() const {
 
 void ParticleEngine::advance(std::uint64_t key, double dt) {
   dsmc_->set_step_count(key);
+  if (tally_) tally_->reset();
   const auto t0 = std::chrono::steady_clock::now();
   (void)dsmc_->stream(dt);
   const auto t1 = std::chrono::steady_clock::now();
   dsmc_->sort();
+  if (stress_) stress_->pre_collision(dsmc_->store());
   const auto t2 = std::chrono::steady_clock::now();
   (void)dsmc_->collide(dt);
   const auto t3 = std::chrono::steady_clock::now();
+  if (stress_) stress_->post_collision(dsmc_->store(), dt, collisional_);
+  if (tally_) {
+    // This step's crossings, summed over the ranks (each counts its particles' flights).
+    std::vector<double> step(tally_sum_.size());
+    tally_faces_.for_each([&](std::size_t n, const core::Face& f, int) {
+      const particles::FaceFlux& t = tally_->flux(f);
+      const double v[5] = {t.mass, t.momentum[0], t.momentum[1], t.momentum[2], t.energy};
+      for (std::size_t c = 0; c < 5; ++c) step[5 * n + c] = v[c];
+    });
+    dec_->comm().sum_in_place(step);
+    for (std::size_t m = 0; m < step.size(); ++m) tally_sum_[m] += step[m];
+    tally_time_ += dt;
+  }
   timers_->add(phases_[0], std::chrono::duration<double>(t1 - t0).count());
   timers_->add(phases_[1], std::chrono::duration<double>(t2 - t1).count());
   timers_->add(phases_[2], std::chrono::duration<double>(t3 - t2).count());
@@ -111,6 +142,7 @@ void ParticleEngine::accumulate() {
     for (std::size_t i = 0; i < sum_.component_stride(); ++i) s[i] += x[i];
   }
   ++samples_;
+  if (stress_) stress_->accumulate();
 }
 
 void ParticleEngine::sample_now() const {
@@ -118,6 +150,25 @@ void ParticleEngine::sample_now() const {
   particles::sample_onto_hydro(dsmc_->store(), dsmc_->cells(), domain_.refinement(), params_.dsmc.mass,
                                params_.dsmc.n_eff, now_);
   now_valid_ = true;
+}
+
+const core::Field* ParticleEngine::tally_fluxes() const {
+  if (!tally_) return nullptr;
+  const int a = params_.tally_axis;
+  const core::Grid& hydro = dec_->grid();
+  const core::Box& box = dec_->local_box();
+  // Face n of plane k is the low face of cell (.., k, ..): planes in order, the transverse cells x fastest.
+  const double area = hydro.cell_volume() / hydro.dx(a);
+  const double inv = tally_time_ > 0.0 ? 1.0 / (area * tally_time_) : 0.0;
+  tally_faces_.for_each([&](std::size_t n, const core::Face& f, int) {
+    std::array<int, 3> l{};
+    for (std::size_t e = 0; e < 3; ++e) {
+      l[e] = f.cell[e] - box.lo[e];
+      if (l[e] < 0 || l[e] >= box.n[e]) return;
+    }
+    for (int c = 0; c < 5; ++c) tally_out_(c, l[0], l[1], l[2]) = inv * tally_sum_[5 * n + static_cast<std::size_t>(c)];
+  });
+  return &tally_out_;
 }
 
 const core::Field& ParticleEngine::sampled() const {
@@ -173,6 +224,15 @@ void ParticleEngine::save(io::H5File& file, const std::string& group) const {
   for (int c = 0; c < sum_.num_components(); ++c)
     file.write_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_,
                      c, *dec_);
+  if (tally_) {
+    file.write_vector(group + "/tally_sum", tally_sum_);
+    file.write_attribute(group, "tally_time", tally_time_);
+  }
+  if (stress_) {
+    const core::Field& s = stress_->sums();
+    for (int c = 0; c < s.num_components(); ++c) file.write_field(group + "/stress_sum_" + s.names()[static_cast<std::size_t>(c)], s, c, *dec_);
+    file.write_attribute(group, "stress_samples", stress_->samples());
+  }
   // Per-cell model state (NTC: v_r,max and the candidate remainder), keyed by global cell id.
   if (const auto* ntc = dynamic_cast<const particles::NtcHardSphere*>(dsmc_->model())) {
     std::vector<std::int64_t> ids(ntc->vr_max().size());
@@ -217,6 +277,22 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   for (int c = 0; c < sum_.num_components(); ++c)
     file.read_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_, c,
                     *dec_);
+  if (tally_) {
+    if (!file.has_attribute(group, "tally_time"))
+      throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no face tallies (particles.tally_axis was none)");
+    std::vector<double> t = file.read_vector_double(group + "/tally_sum");
+    if (t.size() != tally_sum_.size())
+      throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint's face tallies are for other faces");
+    tally_sum_ = std::move(t);
+    tally_time_ = file.read_attribute_double(group, "tally_time");
+  }
+  if (stress_) {
+    if (!file.has_attribute(group, "stress_samples"))
+      throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no stress sums (particles.sample_stress was off)");
+    core::Field& s = stress_->sums();
+    for (int c = 0; c < s.num_components(); ++c) file.read_field(group + "/stress_sum_" + s.names()[static_cast<std::size_t>(c)], s, c, *dec_);
+    stress_->set_samples(file.read_attribute_int(group, "stress_samples"));
+  }
   if (auto* ntc = dynamic_cast<particles::NtcHardSphere*>(dsmc_->model())) {
     if (!file.exists(group + "/cell_id"))
       throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no collision-model state");

@@ -76,6 +76,24 @@ std::vector<OutputField> Particles::output_fields() const {
   for (int c = 0; c < 6; ++c)
     out.push_back({"particles_" + names[static_cast<std::size_t>(c)] + "_mean", &mean_, c,
                    dims[static_cast<std::size_t>(c)]});
+  if (const core::Field* tally = engine_.tally_fluxes()) {
+    constexpr std::array<std::array<double, 7>, 5> kFlux{{{-2, 1, -1, 0, 0, 0, 0}, {-1, 1, -2, 0, 0, 0, 0},
+                                                          {-1, 1, -2, 0, 0, 0, 0}, {-1, 1, -2, 0, 0, 0, 0},
+                                                          {0, 1, -3, 0, 0, 0, 0}}};  // mass, momentum, energy fluxes
+    const char* kNames[5] = {"mass", "jx", "jy", "jz", "energy"};
+    for (int c = 0; c < 5; ++c)
+      out.push_back({std::string("particles_tally_") + kNames[c], tally, c, kFlux[static_cast<std::size_t>(c)]});
+  }
+  if (const particles::StressSampler* stress = engine_.stress()) {
+    stress_mean_ = stress->averages();
+    constexpr std::array<double, 7> kEnergyFlux{0, 1, -3, 0, 0, 0, 0};
+    const auto& sn = particles::stress_component_names();
+    for (int c = 0; c < static_cast<int>(sn.size()); ++c) {
+      const auto dim = c >= 6 && c < 9 ? kEnergyFlux : kEnergyDensity;  // P_ab and p: pressure; q_a: energy flux
+      out.push_back({"particles_" + sn[static_cast<std::size_t>(c)], &stress->instantaneous(), c, dim});
+      out.push_back({"particles_" + sn[static_cast<std::size_t>(c)] + "_mean", &stress_mean_, c, dim});
+    }
+  }
   return out;
 }
 

@@ -88,6 +88,15 @@ void declare_particles_keys(core::Schema& s) {
          .doc = "particle cells per hydro cell along x, y, z (inactive directions: 1)"});
   s.add({.path = "particles.sample_every", .type = ValueType::kInt, .default_value = std::int64_t{1}, .min = 1.0,
          .units = "steps", .doc = "interval of the samples that make the particles_*_mean output fields"});
+  s.add({.path = "particles.sample_stress", .type = ValueType::kBool, .default_value = false, .units = "",
+         .doc = "sample the stress tensor, heat flux and pressure per hydro cell (kinetic part over the flight "
+                "between collisions, collisional part for idsmc and shsd): output fields particles_Pxx .. "
+                "particles_Pzz, particles_qx .. particles_qz, particles_p and their _mean"});
+  s.add({.path = "particles.tally_axis", .type = ValueType::kString, .default_value = std::string("none"),
+         .choices = {"none", "x", "y", "z"}, .units = "",
+         .doc = "count what particles carry across every hydro-cell face normal to this axis (particles::FaceTally): "
+                "output fields particles_tally_{mass, jx, jy, jz, energy}, the mean flux through each cell's low "
+                "face per unit area and time since the start"});
   s.add({.path = "particles.snapshots", .type = ValueType::kBool, .default_value = false, .units = "",
          .doc = "write every particle (x, v, id, species) to <run.name>_particles_<step>.h5 at each field output"});
   s.add({.path = "particles.dt_over_tau", .type = ValueType::kDouble, .default_value = 0.2, .min = 0.0,
@@ -122,6 +131,11 @@ ParticlesDeck read_particles_keys(const core::Config& c, const core::Decompositi
   p.refinement = c.get_int3("particles.refinement");
   p.sample_every = c.get_int("particles.sample_every");
   p.snapshots = c.get_bool("particles.snapshots");
+  p.sample_stress = c.get_bool("particles.sample_stress");
+  {
+    const std::string a = c.get_string("particles.tally_axis");
+    p.tally_axis = a == "x" ? 0 : a == "y" ? 1 : a == "z" ? 2 : -1;
+  }
   p.dt_over_tau = c.get_double("particles.dt_over_tau");
   p.seed = static_cast<std::uint32_t>(c.get_int("particles.seed"));
   particles::GasInit& g = p.init;

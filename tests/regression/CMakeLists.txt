@@ -63,6 +63,13 @@ foreach(kind NoSlip2D Slip2D NoSlip3D)
 endforeach()
 # An open box fed by face sources holds the equilibrium (v_n from the Maxwellian fails).
 fluctus_add_test(test_dsmc_open_box SOURCES test_dsmc_open_box.cpp LABELS regression)
+# η and κ from a deck run's stress and heat-flux output fields (label long, ~1 min each in Release).
+add_executable(test_particle_stress_deck test_particle_stress_deck.cpp)
+target_link_libraries(test_particle_stress_deck PRIVATE fluctus_test_main)
+foreach(flow Couette Fourier)
+  add_test(NAME test_particle_stress_deck_${flow} COMMAND test_particle_stress_deck --gtest_filter=ParticleStressDeck.${flow}*)
+  set_tests_properties(test_particle_stress_deck_${flow} PROPERTIES LABELS "regression;long" TIMEOUT 900)
+endforeach()
 # I-DSMC shear viscosity from Couette flow against the stochastic Enskog estimate (dense and dilute, with broken variants).
 add_executable(test_idsmc_viscosity test_idsmc_viscosity.cpp)
 target_link_libraries(test_idsmc_viscosity PRIVATE fluctus_test_main)

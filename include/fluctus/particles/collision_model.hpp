@@ -44,6 +44,8 @@ struct DsmcParams {
   double chi = 1.0;
 };
 
+class CellVirial;
+
 /// \brief The collisional momentum transfer ("collision virial") of pair
 /// collisions: W_ab = Σ_collisions Δp_i,a r_ij,b, with Δp_i the momentum
 /// particle i gained and r_ij = x_i − x_j (minimum image). Its time average
@@ -128,6 +130,10 @@ class CollisionModel {
   [[nodiscard]] virtual const CollisionVirial* last_virial() const { return nullptr; }
   /// \brief The collision virial summed over every sweep so far, nullptr if not recorded.
   [[nodiscard]] virtual const CollisionVirial* virial_totals() const { return nullptr; }
+  /// \brief Records each sweep's collisional transfer per hydro cell into
+  /// `cells` (nullptr: stop). Returns false if the model records none (the
+  /// cell-based "dsmc": its pairs share a cell, docs/theory.md).
+  virtual bool record_cell_virial(CellVirial* /*cells*/) { return false; }
 };
 
 /// \brief Builds collision models by name; filled explicitly at start-up

@@ -10,6 +10,7 @@
 #include "fluctus/core/grid.hpp"
 #include "fluctus/particles/cell_list.hpp"
 #include "fluctus/particles/collision_model.hpp"
+#include "fluctus/particles/stress_sampler.hpp"
 
 namespace fluctus::particles {
 
@@ -47,6 +48,10 @@ class GridFreeModel : public CollisionModel {
   [[nodiscard]] std::size_t bytes_per_cell() const override { return 0; }
   [[nodiscard]] const CollisionVirial* last_virial() const override { return &last_; }
   [[nodiscard]] const CollisionVirial* virial_totals() const override { return &total_; }
+  bool record_cell_virial(CellVirial* cells) override {
+    cell_virial_ = cells;
+    return true;
+  }
   /// \brief The pair search, nullptr before the first sweep.
   [[nodiscard]] const CellList* cell_list() const { return pairs_.list(); }
 
@@ -75,6 +80,7 @@ class GridFreeModel : public CollisionModel {
  private:
   PairListCache pairs_;
   CollisionVirial last_, total_;
+  CellVirial* cell_virial_ = nullptr;
 };
 
 template <class F>
@@ -92,6 +98,15 @@ CollisionStats GridFreeModel::sweep(ParticleStore& store, const CollisionContext
     const double r[3] = {rx, ry, rz};
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) w.w[static_cast<std::size_t>(3 * a + b)] += (m * dv[a]) * r[b];
+    if (cell_virial_ != nullptr) {
+      // i's energy gain from its new velocity v' = v + dv: m (v'·dv − |dv|²/2).
+      const double dp[3] = {m * dv[0], m * dv[1], m * dv[2]};
+      const double dE = m * (p.vx[i] * dv[0] + p.vy[i] * dv[1] + p.vz[i] * dv[2] -
+                             0.5 * (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]));
+      const double xi[3] = {list.x(0)[i], list.x(1)[i], list.x(2)[i]};
+      const double xj[3] = {list.x(0)[j], list.x(1)[j], list.x(2)[j]};
+      cell_virial_->add_pair(xi, xj, dp, dE, r);
+    }
     ++stats.collisions;
   });
   list.store_velocities(store);

@@ -19,8 +19,11 @@
 #include "fluctus/core/log.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/core/timers.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/particle_domain.hpp"
+#include "fluctus/particles/stress_sampler.hpp"
 #include "fluctus/sim/component.hpp"
 #include "fluctus/sim/particles_deck.hpp"
 
@@ -60,6 +63,12 @@ class ParticleEngine {
   /// \brief The running averages (sums / samples; zero before any sample).
   [[nodiscard]] core::Field averages() const;
   [[nodiscard]] std::int64_t samples() const { return samples_; }
+  /// \brief The mean flux through the low tally_axis face of each hydro cell of
+  /// this rank per unit area and time since the start (physical: mass, momentum
+  /// x, y, z, energy), nullptr without ParticlesParams::tally_axis.
+  [[nodiscard]] const core::Field* tally_fluxes() const;
+  /// \brief The stress, heat flux and pressure sampler (ParticlesParams::sample_stress), nullptr if off.
+  [[nodiscard]] const particles::StressSampler* stress() const { return stress_.get(); }
 
   /// \brief Global totals: particle count, mass, momentum, kinetic energy,
   /// species-1 mass and collisions, appended as ("<prefix>.count", ...) (collective).
@@ -97,6 +106,13 @@ class ParticleEngine {
   mutable core::Field now_;          ///< instantaneous sample (hydro cells)
   mutable bool now_valid_ = false;   ///< now_ is the current state's
   core::Field sum_;                  ///< Σ samples (hydro cells)
+  std::unique_ptr<particles::StressSampler> stress_;  ///< with sample_stress
+  bool collisional_ = false;         ///< the model records its collisional transfer per cell
+  std::unique_ptr<particles::FaceTally> tally_;  ///< with tally_axis: every face of the axis, global hydro grid
+  core::FaceSet tally_faces_;
+  std::vector<double> tally_sum_;    ///< Σ over steps of the faces' tallies (summed over ranks), 5 per face
+  double tally_time_ = 0.0;          ///< Σ dt of the tallied steps
+  mutable core::Field tally_out_;    ///< tally_fluxes()
   std::int64_t samples_ = 0;
 };
 

@@ -22,7 +22,9 @@ namespace fluctus::sim {
 /// \brief The particle engine as a Simulation component, one particle step per
 /// Simulation step (keyed by the step number). Output fields are on the hydro
 /// cells: instantaneous particles_{rho, jx, jy, jz, E, rho1} and their running
-/// averages particles_*_mean over every sample_every-th step since the start.
+/// averages particles_*_mean over every sample_every-th step since the start;
+/// with particles.sample_stress also particles_{Pxx, ..., Pzz, qx, qy, qz, p}
+/// and their _mean (particles::StressSampler).
 class Particles final : public Component {
  public:
   Particles(const ComponentContext& ctx, const ParticlesParams& params, const particles::DomainBoundaries& bc);
@@ -55,6 +57,7 @@ class Particles final : public Component {
   const core::Decomposition* dec_;
   ParticleEngine engine_;
   mutable core::Field mean_;  ///< the averages, for output
+  mutable core::Field stress_mean_;  ///< the stress averages (particles.sample_stress), for output
   std::int64_t step_ = 0;     ///< steps taken (the Simulation's step count)
   std::string output_dir_, run_name_;
   std::string deck_text_, deck_source_;

@@ -24,6 +24,8 @@ struct ParticlesParams {
   std::array<int, 3> refinement{1, 1, 1};  ///< particle cells per hydro cell
   std::int64_t sample_every = 1;        ///< steps between samples of the averages
   bool snapshots = false;               ///< write every particle at each field output
+  bool sample_stress = false;           ///< sample P_ab, q_a, p per hydro cell (particles::StressSampler)
+  int tally_axis = -1;                  ///< tally the hydro faces normal to this axis (0..2), -1: none
   double dt_over_tau = 0.2;             ///< with run.dt = 0: dt = this × mean collision time
   std::uint32_t seed = 0;               ///< 0: run.seed
   double mean_density = 1.0;            ///< mean mass density ρ̄ (mass/length³)
