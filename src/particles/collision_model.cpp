@@ -3,6 +3,8 @@
 #include "fluctus/particles/collision_model.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 
 #include "fluctus/core/error.hpp"
 #include "fluctus/particles/isotropic_dsmc.hpp"
@@ -34,6 +36,12 @@ std::vector<std::string> CollisionModelRegistry::names() const {
   std::vector<std::string> out;
   for (const auto& [n, f] : factories_) out.push_back(n);
   return out;
+}
+
+double hard_sphere_time_step(double n, double k_B_T, double mass, double sigma2, double dt_over_tau) {
+  const double lambda = 1.0 / (std::sqrt(2.0) * std::numbers::pi * n * sigma2);
+  const double v = std::sqrt(8.0 * k_B_T / (std::numbers::pi * mass));
+  return dt_over_tau * lambda / v;
 }
 
 CollisionVirial sum_over_ranks(const CollisionVirial& local, const core::Comm& comm) {

@@ -67,6 +67,16 @@ GridFreeModel::GridFreeModel(const DsmcParams& params, double gamma, const std::
   check_grid_free_params(params, section);
 }
 
+double GridFreeModel::suggested_dt(double number_density, double k_B_T, double dt_over_tau) const {
+  const double d = params_.diameter;
+  return hard_sphere_time_step(number_density, k_B_T, params_.mass, (params_.chi > 0.0 ? params_.chi : 1.0) * d * d,
+                               dt_over_tau);
+}
+
+void GridFreeModel::check_geometry(const ParticleDomain& domain, const std::array<bool, 3>& periodic) const {
+  (void)CellList(domain, params_.diameter, periodic);
+}
+
 IsotropicDsmc::IsotropicDsmc(const DsmcParams& params, const core::Grid& /*cells*/)
     : GridFreeModel(params, 3.0 * params.chi / (4.0 * params.diameter), "particles.idsmc") {}
 

@@ -14,6 +14,8 @@
 
 #include "fluctus/core/detail/rng_kernels.hpp"
 #include "fluctus/core/error.hpp"
+#include "fluctus/io/h5_file.hpp"
+#include "fluctus/particles/particle_domain.hpp"
 #include "rank16_avx512.hpp"
 
 namespace fluctus::particles {
@@ -242,6 +244,35 @@ void NtcHardSphere::set_state(std::vector<double> vr_max, std::vector<double> re
     throw Error("NtcHardSphere::set_state: per-cell arrays do not match the cells");
   vr_max_ = std::move(vr_max);
   remainder_ = std::move(remainder);
+}
+
+double NtcHardSphere::suggested_dt(double number_density, double k_B_T, double dt_over_tau) const {
+  return hard_sphere_time_step(number_density, k_B_T, params_.mass, params_.diameter * params_.diameter,
+                               dt_over_tau);
+}
+
+void NtcHardSphere::save(io::H5File& file, const std::string& group, const ParticleDomain& domain) const {
+  std::vector<std::int64_t> ids(vr_max_.size());
+  for (std::size_t c = 0; c < ids.size(); ++c) ids[c] = static_cast<std::int64_t>(domain.global_cell_id(c));
+  file.write_gathered(group + "/cell_id", ids);
+  file.write_gathered(group + "/vr_max", vr_max_);
+  file.write_gathered(group + "/remainder", remainder_);
+}
+
+void NtcHardSphere::restore(const io::H5File& file, const std::string& group, const ParticleDomain& domain) {
+  if (!file.exists(group + "/cell_id"))
+    throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no collision-model state");
+  const std::vector<std::int64_t> ids = file.read_vector_int(group + "/cell_id");
+  const std::vector<double> vr = file.read_vector_double(group + "/vr_max");
+  const std::vector<double> rem = file.read_vector_double(group + "/remainder");
+  if (vr.size() != ids.size() || rem.size() != ids.size())
+    throw Error(ErrorKind::kIo, file.path(), "collision-model arrays of different lengths in " + group);
+  // Cells the checkpoint does not hold keep their state.
+  for (std::size_t q = 0; q < ids.size(); ++q)
+    if (const auto c = domain.local_cell_of(static_cast<std::uint64_t>(ids[q]))) {
+      vr_max_[*c] = vr[q];
+      remainder_[*c] = rem[q];
+    }
 }
 
 std::size_t NtcHardSphere::scratch_bytes() const {

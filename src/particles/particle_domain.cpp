@@ -83,4 +83,11 @@ std::uint64_t ParticleDomain::global_cell_id(std::size_t c) const {
                                                     static_cast<int>(k) + box_.lo[2]));
 }
 
+std::optional<std::size_t> ParticleDomain::local_cell_of(std::uint64_t id) const {
+  const auto nx = static_cast<std::uint64_t>(global_.cells(0)), ny = static_cast<std::uint64_t>(global_.cells(1));
+  const auto i = static_cast<int>(id % nx), j = static_cast<int>((id / nx) % ny), k = static_cast<int>(id / (nx * ny));
+  if (!box_.contains(i, j, k)) return std::nullopt;
+  return static_cast<std::size_t>(((k - box_.lo[2]) * box_.n[1] + (j - box_.lo[1])) * box_.n[0] + (i - box_.lo[0]));
+}
+
 }  // namespace fluctus::particles

@@ -11,8 +11,6 @@
 
 #include "fluctus/core/error.hpp"
 #include "fluctus/io/h5_file.hpp"
-#include "fluctus/particles/cell_list.hpp"
-#include "fluctus/particles/ntc_hard_sphere.hpp"
 #include "fluctus/particles/sampling.hpp"
 
 namespace fluctus::sim {
@@ -52,14 +50,17 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
       now_(dec.make_field(particles::hydro_species_component_names(), 0)),
       sum_(dec.make_field(particles::hydro_species_component_names(), 0)) {
   std::unique_ptr<particles::CollisionModel> model;
-  if (params_.collision_model != "none")
+  if (params_.collision_model != "none") {
     model = particle_collision_models().create(params_.collision_model, params_.dsmc, domain_.local_cells());
-  if (params_.collision_model == "idsmc" || params_.collision_model == "shsd") {
-    // Checked here, not at the first step: periodic lengths >= 2 d and rank
-    // blocks that are unions of the pair search cells (throws kConfig).
+    // Checked here, not at the first step (throws kConfig).
     std::array<bool, 3> periodic{};
     for (std::size_t d = 0; d < 3; ++d) periodic[d] = bc.face[d][0].kind == particles::BoundaryKind::kPeriodic;
-    (void)particles::CellList(domain_, params_.dsmc.diameter, periodic);
+    model->check_geometry(domain_, periodic);
+    if (model->one_molecule_per_particle() && std::fabs(params_.dsmc.n_eff - 1.0) > 1e-9)
+      throw Error(ErrorKind::kConfig, "particles.particles_per_cell",
+                  "\"" + params_.collision_model +
+                      "\" simulates every molecule (N_ef = 1): set particles_per_cell = n V_c = " +
+                      std::to_string(params_.mean_density / params_.dsmc.mass * domain_.global_cells().cell_volume()));
   }
   dsmc_ = std::make_unique<particles::Dsmc>(domain_, bc, params_.dsmc, std::move(model), rng_);
   // Every rank draws an equal slice of the ids; the migration in sort() sends
@@ -73,19 +74,14 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
 }
 
 double ParticleEngine::suggested_dt() const {
-  // τ = λ / ⟨v⟩ with λ = 1/(√2 π n d²), ⟨v⟩ = sqrt(8 k_B T/(π m)) (PHYSICS.md §1),
-  // at the hottest, densest end of the initial profiles. The grid-free models
-  // collide at χ times the hard-sphere rate of their diameter D (both:
-  // n π D² χ ⟨v_r⟩ per particle; docs/theory.md), so their λ has χ D².
+  // At the hottest, densest end of the initial profiles; hard spheres of
+  // diameter d without collisions.
   const auto& g = params_.init;
   const double m = params_.dsmc.mass, d = params_.dsmc.diameter;
-  const bool grid_free = params_.collision_model == "idsmc" || params_.collision_model == "shsd";
-  const double sigma = (grid_free && params_.dsmc.chi > 0.0 ? params_.dsmc.chi : 1.0) * d * d;
   const double rho_max = params_.mean_density * 2.0 * std::fmax(g.density_lo, g.density_hi) / (g.density_lo + g.density_hi);
-  const double n = rho_max / m;
-  const double lambda = 1.0 / (std::sqrt(2.0) * std::numbers::pi * n * sigma);
-  const double v = std::sqrt(8.0 * std::fmax(g.k_B_T_lo, g.k_B_T_hi) / (std::numbers::pi * m));
-  return params_.dt_over_tau * lambda / v;
+  const double n = rho_max / m, k_B_T = std::fmax(g.k_B_T_lo, g.k_B_T_hi);
+  if (const particles::CollisionModel* model = dsmc_->model()) return model->suggested_dt(n, k_B_T, params_.dt_over_tau);
+  return particles::hard_sphere_time_step(n, k_B_T, m, d * d, params_.dt_over_tau);
 }
 
 void ParticleEngine::advance(std::uint64_t key, double dt) {
@@ -174,13 +170,7 @@ void ParticleEngine::save(io::H5File& file, const std::string& group) const {
     file.write_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_,
                      c, *dec_);
   // Per-cell model state (NTC: v_r,max and the candidate remainder), keyed by global cell id.
-  if (const auto* ntc = dynamic_cast<const particles::NtcHardSphere*>(dsmc_->model())) {
-    std::vector<std::int64_t> ids(ntc->vr_max().size());
-    for (std::size_t c = 0; c < ids.size(); ++c) ids[c] = static_cast<std::int64_t>(domain_.global_cell_id(c));
-    file.write_gathered(group + "/cell_id", ids);
-    file.write_gathered(group + "/vr_max", ntc->vr_max());
-    file.write_gathered(group + "/remainder", ntc->remainder());
-  }
+  if (const particles::CollisionModel* model = dsmc_->model()) model->save(file, group, domain_);
 }
 
 void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
@@ -217,27 +207,7 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   for (int c = 0; c < sum_.num_components(); ++c)
     file.read_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_, c,
                     *dec_);
-  if (auto* ntc = dynamic_cast<particles::NtcHardSphere*>(dsmc_->model())) {
-    if (!file.exists(group + "/cell_id"))
-      throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no collision-model state");
-    const std::vector<std::int64_t> ids = file.read_vector_int(group + "/cell_id");
-    const std::vector<double> vr = file.read_vector_double(group + "/vr_max");
-    const std::vector<double> rem = file.read_vector_double(group + "/remainder");
-    std::vector<double> my_vr(ntc->vr_max()), my_rem(ntc->remainder());
-    const core::Grid& G = domain_.global_cells();
-    const core::Box& box = domain_.local_box();
-    for (std::size_t q = 0; q < ids.size(); ++q) {
-      const std::int64_t gid = ids[q];
-      const int i = static_cast<int>(gid % G.cells(0)), j = static_cast<int>((gid / G.cells(0)) % G.cells(1)),
-                k = static_cast<int>(gid / (static_cast<std::int64_t>(G.cells(0)) * G.cells(1)));
-      if (!box.contains(i, j, k)) continue;
-      const auto local = static_cast<std::size_t>(((k - box.lo[2]) * box.n[1] + (j - box.lo[1])) * box.n[0] +
-                                                  (i - box.lo[0]));
-      my_vr[local] = vr[q];
-      my_rem[local] = rem[q];
-    }
-    ntc->set_state(std::move(my_vr), std::move(my_rem));
-  }
+  if (particles::CollisionModel* model = dsmc_->model()) model->restore(file, group, domain_);
   now_valid_ = false;
 }
 

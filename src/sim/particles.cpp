@@ -24,7 +24,11 @@ ComponentType Particles::type() {
     try {
       return std::make_unique<Particles>(ctx, deck.params, deck.boundaries);
     } catch (const Error& e) {
-      if (e.kind() == ErrorKind::kConfig) ctx.config.fail("particles.collision_model", e.message());
+      // At the key the error names if it is one of [particles], else at the model.
+      if (e.kind() == ErrorKind::kConfig)
+        ctx.config.fail(e.where().starts_with("particles.") && ctx.config.has(e.where()) ? e.where()
+                                                                                          : "particles.collision_model",
+                        e.message());
       throw;
     }
   };

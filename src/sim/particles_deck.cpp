@@ -178,11 +178,6 @@ ParticlesDeck read_particles_keys(const core::Config& c, const core::Decompositi
   if (total > 4e18) c.fail("particles.particles_per_cell", "more than 4e18 particles");
   g.num_particles = static_cast<std::uint64_t>(std::llround(total));
   p.dsmc.n_eff = p.mean_density / p.dsmc.mass * cells.cell_volume() / ppc;
-  // idsmc and shsd collide pairs by their real distance: each particle is one molecule.
-  if ((p.collision_model == "idsmc" || p.collision_model == "shsd") && std::fabs(p.dsmc.n_eff - 1.0) > 1e-9)
-    c.fail("particles.particles_per_cell",
-           "\"" + p.collision_model + "\" simulates every molecule (N_ef = 1): set particles_per_cell = n V_c = " +
-               std::to_string(p.mean_density / p.dsmc.mass * cells.cell_volume()));
   p.dsmc.vr_max_init = 5.0 * std::sqrt(std::fmax(g.k_B_T_lo, g.k_B_T_hi) / p.dsmc.mass);
   return out;
 }

@@ -63,6 +63,9 @@ class ZBiasedIdsmc final : public CollisionModel {
   ZBiasedIdsmc(const DsmcParams& p, const core::Grid& g)
       : gamma_(3.0 * p.chi / (4.0 * p.diameter)), diameter_(p.diameter), cells_(g) {}
   [[nodiscard]] std::string name() const override { return "idsmc-zbiased"; }
+  [[nodiscard]] double suggested_dt(double n, double k_B_T, double dt_over_tau) const override {
+    return hard_sphere_time_step(n, k_B_T, 1.0, diameter_ * diameter_, dt_over_tau);
+  }
   [[nodiscard]] std::size_t bytes_per_cell() const override { return 0; }
   [[nodiscard]] const CollisionVirial* last_virial() const override { return &last_; }
   CollisionStats collide(ParticleStore& s, const CollisionContext& ctx) override {

@@ -18,6 +18,10 @@
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/particle_store.hpp"
 
+namespace fluctus::io {
+class H5File;
+}
+
 namespace fluctus::particles {
 
 class ParticleDomain;
@@ -128,7 +132,34 @@ class CollisionModel {
   [[nodiscard]] virtual const CollisionVirial* last_virial() const { return nullptr; }
   /// \brief The collision virial summed over every sweep so far, nullptr if not recorded.
   [[nodiscard]] virtual const CollisionVirial* virial_totals() const { return nullptr; }
+
+  /// \brief dt_over_tau × the mean collision time τ = λ/⟨v⟩ of a uniform gas of
+  /// `number_density` molecules per volume at `k_B_T` (energy units) under this
+  /// model (time units): the time step a deck asks for with dt_over_tau.
+  [[nodiscard]] virtual double suggested_dt(double number_density, double k_B_T, double dt_over_tau) const = 0;
+  /// \brief Whether each simulation particle must be one molecule (N_ef = 1):
+  /// the models that collide pairs by their real distance.
+  [[nodiscard]] virtual bool one_molecule_per_particle() const { return false; }
+  /// \brief Checks, before the first sweep, what the sweep needs of this rank's
+  /// block of `domain` with the periodic directions `periodic` (the grid-free
+  /// pair search: periodic lengths, blocks aligned with its cells).
+  /// \throws Error (kConfig) naming the deck key to change
+  virtual void check_geometry(const ParticleDomain& /*domain*/, const std::array<bool, 3>& /*periodic*/) const {}
+  /// \brief Writes the per-cell state (e.g. v_r,max and the candidate
+  /// remainders) of the model's cells, this rank's block of `domain`, under
+  /// `group` of a checkpoint, keyed by global cell id so that any rank count
+  /// restores it. Collective. Nothing for a model without per-cell state.
+  virtual void save(io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) const {}
+  /// \brief Restores what save() wrote, for the cells of this rank's block of `domain`.
+  /// \throws Error (kConfig) if the group holds no state of this model
+  virtual void restore(const io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) {}
 };
+
+/// \brief dt_over_tau × τ of a dilute gas whose pairs collide at the rate of
+/// hard spheres of cross-section π σ² (`sigma2` = σ², area units): τ = λ/⟨v⟩,
+/// λ = 1/(√2 π n σ²), ⟨v⟩ = sqrt(8 k_B T/(π m)) (Bird 1994 §4.1; docs/theory.md).
+[[nodiscard]] double hard_sphere_time_step(double number_density, double k_B_T, double mass, double sigma2,
+                                           double dt_over_tau);
 
 /// \brief Builds collision models by name; filled explicitly at start-up
 /// (register_builtin_collision_models), looked up by the name a deck gives.

@@ -47,6 +47,14 @@ class GridFreeModel : public CollisionModel {
   [[nodiscard]] std::size_t bytes_per_cell() const override { return 0; }
   [[nodiscard]] const CollisionVirial* last_virial() const override { return &last_; }
   [[nodiscard]] const CollisionVirial* virial_totals() const override { return &total_; }
+  /// \brief Pairs collide at χ times the hard-sphere rate of their diameter D
+  /// (both models: n π D² χ ⟨v_r⟩ per particle), so σ² = χ D² (D² for χ = 0).
+  [[nodiscard]] double suggested_dt(double number_density, double k_B_T, double dt_over_tau) const override;
+  /// \brief True: pairs collide by their real distance.
+  [[nodiscard]] bool one_molecule_per_particle() const override { return true; }
+  /// \brief Builds the CellList of the domain once (periodic lengths ≥ 2 D,
+  /// rank blocks that are unions of the pair search cells).
+  void check_geometry(const ParticleDomain& domain, const std::array<bool, 3>& periodic) const override;
   /// \brief The pair search, nullptr before the first sweep.
   [[nodiscard]] const CellList* cell_list() const { return pairs_.list(); }
 

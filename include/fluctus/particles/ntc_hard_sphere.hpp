@@ -41,8 +41,13 @@ class NtcHardSphere final : public CollisionModel {
   [[nodiscard]] const std::vector<double>& vr_max() const { return vr_max_; }
   /// \brief The fractional candidate count carried to the next step, per cell.
   [[nodiscard]] const std::vector<double>& remainder() const { return remainder_; }
-  /// \brief Restores per-cell state (e.g. from a checkpoint); sizes must match the cells.
+  /// \brief Restores per-cell state; sizes must match the cells.
   void set_state(std::vector<double> vr_max, std::vector<double> remainder);
+  /// \brief Hard spheres of diameter d: hard_sphere_time_step with σ² = d².
+  [[nodiscard]] double suggested_dt(double number_density, double k_B_T, double dt_over_tau) const override;
+  /// \brief Datasets cell_id, vr_max and remainder under `group` (gathered in rank order).
+  void save(io::H5File& file, const std::string& group, const ParticleDomain& domain) const override;
+  void restore(const io::H5File& file, const std::string& group, const ParticleDomain& domain) override;
   /// \brief Whether the sweep tests eight cells' candidates at once on a CPU
   /// with AVX-512 (the default) or one candidate at a time. Both give bitwise
   /// the same states; for tests and benchmarks.

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "fluctus/core/comm.hpp"
 #include "fluctus/core/decomposition.hpp"
@@ -51,6 +52,8 @@ class ParticleDomain {
   }
   /// \brief Global linear id of local linear cell c (x fastest).
   [[nodiscard]] std::uint64_t global_cell_id(std::size_t c) const;
+  /// \brief The local linear cell of global id `id`, none if this rank does not hold it.
+  [[nodiscard]] std::optional<std::size_t> local_cell_of(std::uint64_t id) const;
 
  private:
   core::Grid global_;

@@ -3,7 +3,8 @@
 // and cos² θ, χ² of the cos θ histogram; a biased sampler fails the same
 // checks); the NTC candidate count with its carried remainder; v_r,max
 // updates; independence of the storage order; the registry; the
-// octant-reduced unit circle of the azimuth.
+// octant-reduced unit circle of the azimuth; the models' own state and
+// suggested step.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,13 +18,18 @@
 #include <numbers>
 #include <vector>
 
+#include "fluctus/core/comm.hpp"
+#include "fluctus/core/decomposition.hpp"
 #include "fluctus/core/detail/rng_kernels.hpp"
 #include "fluctus/core/error.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/collision_model.hpp"
 #include "fluctus/particles/dsmc.hpp"
 #include "fluctus/particles/initial_state.hpp"
+#include "fluctus/io/h5_file.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
+#include "fluctus/particles/particle_domain.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fluctus::particles {
 namespace {
@@ -343,6 +349,65 @@ TEST(CollisionModelRegistry, CreatesBuiltinsByNameAndRejectsUnknown) {
   const core::Rng rng(1);
   auto model = reg.create("dsmc", DsmcParams{}, g);
   EXPECT_THROW((void)model->collide(unsorted, {g, rng, 0, 1.0}), Error);
+}
+
+// The models own their per-cell state: NtcHardSphere's v_r,max and remainders
+// go to a checkpoint group and come back into a fresh model bitwise (keyed by
+// global cell id); a group without them is refused; the grid-free models have
+// none. The suggested step is the hard-sphere one with σ² = d² (dsmc) or χ D²
+// (idsmc, shsd), and only the grid-free models need one molecule per particle.
+TEST(CollisionModel, OwnsItsStateAndSuggestsTheStep) {
+  const test::TempDir dir("model_state", core::Comm::world());
+  const core::Grid hydro({4, 3, 1}, {4.0, 3.0, 1.0});
+  const core::Decomposition dec(hydro, core::Comm::world(), {true, true, true});
+  const ParticleDomain domain(dec);
+  DsmcParams p;
+  p.n_eff = 3.0;
+  p.vr_max_init = 4.0;
+  Dsmc gas(domain, DomainBoundaries::all(FaceBoundary::periodic()), p,
+           std::make_unique<NtcHardSphere>(p, domain.local_cells()), core::Rng(5));
+  GasInit g;
+  g.num_particles = 240;
+  init_gas(gas.store(), domain.global_cells(), g, p.mass, core::Rng(5), 0, g.num_particles);
+  gas.sort();
+  for (int s = 0; s < 3; ++s) (void)gas.step(0.3);
+  const auto& ntc = dynamic_cast<const NtcHardSphere&>(*gas.model());
+  const std::string path = dir.path() + "/state.h5";
+  {
+    io::H5File f = io::H5File::create(path, core::Comm::world());
+    f.create_group("/m");
+    gas.model()->save(f, "/m", domain);
+    f.commit();
+  }
+  NtcHardSphere fresh(p, domain.local_cells());
+  const io::H5File f = io::H5File::open(path, core::Comm::world());
+  fresh.restore(f, "/m", domain);
+  ASSERT_EQ(fresh.vr_max().size(), 12u);
+  int changed = 0;
+  for (std::size_t c = 0; c < 12; ++c) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(fresh.vr_max()[c]), std::bit_cast<std::uint64_t>(ntc.vr_max()[c]));
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(fresh.remainder()[c]), std::bit_cast<std::uint64_t>(ntc.remainder()[c]));
+    changed += ntc.remainder()[c] != 0.0 ? 1 : 0;
+  }
+  EXPECT_GT(changed, 0);  // the state is not the initial one
+  EXPECT_THROW(fresh.restore(f, "/nothing", domain), Error);
+
+  CollisionModelRegistry r;
+  register_builtin_collision_models(r);
+  p.diameter = 0.8;
+  p.chi = 0.5;
+  const auto dsmc = r.create("dsmc", p, domain.local_cells());
+  const auto idsmc = r.create("idsmc", p, domain.local_cells());
+  const auto shsd = r.create("shsd", p, domain.local_cells());
+  EXPECT_EQ(dsmc->suggested_dt(0.2, 1.5, 0.25), hard_sphere_time_step(0.2, 1.5, 1.0, 0.8 * 0.8, 0.25));
+  EXPECT_EQ(idsmc->suggested_dt(0.2, 1.5, 0.25), hard_sphere_time_step(0.2, 1.5, 1.0, 0.5 * 0.8 * 0.8, 0.25));
+  EXPECT_EQ(shsd->suggested_dt(0.2, 1.5, 0.25), idsmc->suggested_dt(0.2, 1.5, 0.25));
+  // τ = λ/⟨v⟩ by hand: λ = 1/(√2 π n σ²), ⟨v⟩ = sqrt(8 k_B T/(π m)).
+  const double tau = 1.0 / (std::sqrt(2.0) * std::numbers::pi * 0.2 * 0.64) / std::sqrt(8.0 * 1.5 / std::numbers::pi);
+  EXPECT_NEAR(dsmc->suggested_dt(0.2, 1.5, 0.25), 0.25 * tau, 1e-14 * tau);
+  EXPECT_FALSE(dsmc->one_molecule_per_particle());
+  EXPECT_TRUE(idsmc->one_molecule_per_particle());
+  EXPECT_TRUE(shsd->one_molecule_per_particle());
 }
 
 }  // namespace

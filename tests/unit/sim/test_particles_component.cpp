@@ -213,4 +213,8 @@ TEST(ParticlesComponent, DeckErrorsNameTheKey) {
             "test.toml:20:18: particles.temperature_hi: value -1 out of range (expected a number >= 0)");
   EXPECT_EQ(error_of(deck_text(dir, 1, "refinement = [2, 0, 1]\n")),
             "test.toml:19:18: particles.refinement[1]: value 0 out of range (expected an array of 3 integers >= 1)");
+  // The model says it needs one molecule per particle (no test of its name).
+  EXPECT_EQ(error_of(deck_text(dir, 1, "collision_model = \"idsmc\"\n")),
+            "test.toml: particles.particles_per_cell: \"idsmc\" simulates every molecule (N_ef = 1): set "
+            "particles_per_cell = n V_c = 0.112540");
 }
