@@ -2,6 +2,9 @@
 /// \brief The DSMC step: stream, sort, collide.
 #include "fluctus/particles/dsmc.hpp"
 
+#include <limits>
+#include <string>
+
 #include "fluctus/core/error.hpp"
 
 namespace fluctus::particles {
@@ -67,12 +70,19 @@ Dsmc::Dsmc(const ParticleDomain& domain, const DomainBoundaries& bc, const DsmcP
   if (!(params.mass > 0.0)) throw Error(ErrorKind::kConfig, "particles", "mass must be positive");
 }
 
+std::uint32_t Dsmc::step_key() const {
+  if (step_ > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorKind::kRuntime, "particle step " + std::to_string(step_),
+                "beyond 2^32 - 1: the random numbers key a particle step by 32 bits");
+  return static_cast<std::uint32_t>(step_);
+}
+
 StreamStats Dsmc::stream(double dt) {
   // The whole box's faces: a rank's block faces inside the domain are not
   // boundaries, its particles just leave for their new owner in sort(). On
   // one rank of several the stream records the cells in the rank's block and
   // lists the particles that left it.
-  const auto step = static_cast<std::uint32_t>(step_);
+  const std::uint32_t step = step_key();
   if (domain_ && domain_->size() > 1) {
     const OwnedCells owned{domain_->local_box(), &leavers_};
     const StreamStats s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
@@ -98,7 +108,7 @@ void Dsmc::sort() {
 
 CollisionStats Dsmc::collide(double dt) {
   if (!model_) return {};
-  CollisionContext ctx{cells_, rng_, static_cast<std::uint32_t>(step_), dt};
+  CollisionContext ctx{cells_, rng_, step_key(), dt};
   // The grid-free models pair across periodic faces: the boundaries say which.
   for (std::size_t d = 0; d < 3; ++d) ctx.periodic[d] = bc_.face[d][0].kind == BoundaryKind::kPeriodic;
   if (domain_) {

@@ -87,7 +87,10 @@ class Dsmc {
   [[nodiscard]] const CollisionStats& collision_totals() const { return total_; }
   /// \brief Particles sent and received by migration since construction (this rank).
   [[nodiscard]] const MigrationStats& migration_totals() const { return migrated_; }
-  /// \brief Sets the step counter (a restart continues the random-number stream).
+  /// \brief Sets the step counter (a restart continues the random-number stream;
+  /// a caller running K substeps per step of its own sets each substep's key,
+  /// sim::particle_step_key). The random numbers take it as 32 bits: stream()
+  /// and collide() throw Error (kRuntime) for a count past 2^32 − 1.
   void set_step_count(std::uint64_t step) { step_ = step; }
   /// \brief Sets the collision totals (restart).
   void set_collision_totals(const CollisionStats& totals) { total_ = totals; }
@@ -98,6 +101,9 @@ class Dsmc {
   [[nodiscard]] double bytes_per_particle() const;
 
  private:
+  // step_ as the 32-bit step of the random numbers (throws past 2^32 − 1).
+  [[nodiscard]] std::uint32_t step_key() const;
+
   core::Grid cells_;
   core::Grid global_cells_;
   std::unique_ptr<ParticleDomain> domain_;

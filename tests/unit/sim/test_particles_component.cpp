@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <sstream>
 
 #include "fluctus/core/error.hpp"
@@ -217,4 +218,45 @@ TEST(ParticlesComponent, DeckErrorsNameTheKey) {
   EXPECT_EQ(error_of(deck_text(dir, 1, "collision_model = \"idsmc\"\n")),
             "test.toml: particles.particles_per_cell: \"idsmc\" simulates every molecule (N_ef = 1): set "
             "particles_per_cell = n V_c = 0.112540");
+}
+
+// Particle substeps have keys of their own: (step, substep) -> step K + substep
+// is one to one, K = 1 keys by the step itself (the bits of a [particles] run),
+// and past 2^32 keys the engine and the deck refuse.
+TEST(ParticlesComponent, SubstepKeysAreUniqueAndBounded) {
+  for (std::int64_t step : {0, 1, 7, 123456})
+    EXPECT_EQ(sim::particle_step_key(step, 0, 1), static_cast<std::uint64_t>(step));
+  std::set<std::uint64_t> keys;
+  for (std::int64_t step = 0; step < 50; ++step)
+    for (int k = 0; k < 4; ++k) keys.insert(sim::particle_step_key(step, k, 4));
+  EXPECT_EQ(keys.size(), 200u);
+  EXPECT_EQ(*keys.rbegin(), 199u);  // and no gaps
+  EXPECT_EQ(sim::particle_step_key(1073741823, 3, 4), 4294967295u);
+  EXPECT_THROW((void)sim::particle_step_key(1073741824, 0, 4), Error);
+  EXPECT_THROW((void)sim::particle_step_key(3, 4, 4), Error);
+  // The engine refuses a count the 32-bit key cannot hold (instead of wrapping to step 0's numbers).
+  const test::TempDir dir_dir("keys");
+  auto s = make(deck_text(fs::path(dir_dir.path()), 1));
+  auto& p = const_cast<sim::Particles&>(particles_of(s));
+  p.dsmc().set_step_count(std::uint64_t{1} << 32);
+  EXPECT_THROW((void)p.dsmc().stream(0.1), Error);
+  // The deck check names the key that sets K.
+  const auto deck = [](std::int64_t steps) {
+    return core::Config::from_string("[run]\nsteps = " + std::to_string(steps) + "\n", "k.toml");
+  };
+  core::Schema schema;
+  schema.section("run", "");
+  schema.add({.path = "run.steps", .type = core::ValueType::kInt, .units = "1", .doc = ""});
+  core::Config ok = deck(1073741824), bad = deck(1073741825);
+  ok.validate(schema);
+  bad.validate(schema);
+  EXPECT_NO_THROW(sim::check_particle_step_keys(ok, 4, "run.steps"));
+  try {
+    sim::check_particle_step_keys(bad, 4, "run.steps");
+    ADD_FAILURE() << "4 x 1073741825 particle steps accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "k.toml:2:9: run.steps: 4 particle substeps per step over run.steps = "
+                                     "1073741825 steps give more than 2^32 particle steps (the random numbers key "
+                                     "a particle step by 32 bits): fewer substeps or fewer steps");
+  }
 }
