@@ -42,6 +42,19 @@ inline double temperature(const ParticleStore& s) {
   return (2.0 * t.kinetic_energy / n - u2) / 3.0;
 }
 
+/// \brief The DSMC discretisation factor of η (`viscosity`) or κ at local
+/// number density n and k_B T (m = d = 1): 1 + a (Δt/τ)² + b (Δx/λ)² with
+/// λ = 1/(√2 π n), τ = λ/⟨v⟩ (Hadjiconstantinou 2000; Alexander, Garcia &
+/// Alder 1998; docs/theory.md, transport).
+inline double dsmc_discretisation_factor(bool viscosity, double n, double kT, double dx, double dt) {
+  constexpr double kPi = std::numbers::pi;
+  const double lambda = 1.0 / (std::sqrt(2.0) * kPi * n);
+  const double tau = lambda / std::sqrt(8.0 * kT / kPi);
+  const double a = viscosity ? 16.0 / (75.0 * kPi) : 64.0 / (675.0 * kPi);
+  const double b = viscosity ? 16.0 / (45.0 * kPi) : 32.0 / (225.0 * kPi);
+  return 1.0 + a * (dt / tau) * (dt / tau) + b * (dx / lambda) * (dx / lambda);
+}
+
 /// \brief Least-squares slope of y_i against x_i.
 inline double least_squares_slope(const std::vector<double>& x, const std::vector<double>& y) {
   const auto n = static_cast<double>(x.size());

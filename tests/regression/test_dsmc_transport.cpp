@@ -62,6 +62,7 @@
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
 #include "fluctus/particles/sampling.hpp"
+#include "test_dsmc_support.hpp"
 
 namespace fluctus::particles {
 namespace {
@@ -91,32 +92,11 @@ struct Result {
   double cpu_seconds;        // this process
 };
 
-// The §3.1 discretisation factor for η (viscosity) or κ at local n and k_B T.
-double correction(bool viscosity, double n, double kT, double dx, double dt) {
-  const double lambda = 1.0 / (std::sqrt(2.0) * kPi * n);
-  const double tau = lambda / std::sqrt(8.0 * kT / kPi);
-  const double a = viscosity ? 16.0 / (75.0 * kPi) : 64.0 / (675.0 * kPi);
-  const double b = viscosity ? 16.0 / (45.0 * kPi) : 32.0 / (225.0 * kPi);
-  return 1.0 + a * (dt / tau) * (dt / tau) + b * (dx / lambda) * (dx / lambda);
-}
+using test::dsmc_discretisation_factor;
+using test::least_squares_slope;
 
 double eta_ce(double kT) { return 1.016 * (5.0 / 16.0) * std::sqrt(kT / kPi); }
 double kappa1_ce() { return 1.025 * (75.0 / 64.0) / std::sqrt(kPi); }  // κ / sqrt(k_B T)
-
-// Least-squares slope of y_i against x_i.
-double slope(const std::vector<double>& x, const std::vector<double>& y) {
-  double mx = 0, my = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    mx += x[i] / static_cast<double>(x.size());
-    my += y[i] / static_cast<double>(x.size());
-  }
-  double sxy = 0, sxx = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    sxy += (x[i] - mx) * (y[i] - my);
-    sxx += (x[i] - mx) * (x[i] - mx);
-  }
-  return sxy / sxx;
-}
 
 Result run(const Channel& ch, bool couette) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -189,14 +169,14 @@ Result run(const Channel& ch, bool couette) {
         y.push_back(couette ? s_coord : yc);
         g.push_back(couette ? u[0] : std::pow(kT, 1.5));
         kT_sum += kT;
-        corr_sum += correction(couette, rho / p.mass, kT, dy, dt);
+        corr_sum += dsmc_discretisation_factor(couette, rho / p.mass, kT, dy, dt);
       }
       s_coord += 0.5 * ds;
     }
     const auto nf = static_cast<double>(y.size());
     const double kT_mean = kT_sum / nf;
     const double corr = corr_sum / nf;
-    const double grad = slope(y, g);
+    const double grad = least_squares_slope(y, g);
     // Both coefficients as their value at the fit region's mean temperature.
     double measured, theory;
     if (couette) {

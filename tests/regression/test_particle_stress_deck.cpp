@@ -41,6 +41,7 @@
 #include "fluctus/sim/particles.hpp"
 #include "fluctus/sim/simulation.hpp"
 #include "support/temp_dir.hpp"
+#include "test_dsmc_support.hpp"
 
 using namespace fluctus;
 
@@ -69,28 +70,8 @@ std::string deck(bool couette, const std::string& dir) {
   return d.str();
 }
 
-// The discretisation factor (docs/theory.md, transport) at local n, k_B T.
-double correction(bool viscosity, double n, double kT, double dx, double dt) {
-  const double lambda = 1.0 / (std::sqrt(2.0) * kPi * n);
-  const double tau = lambda / std::sqrt(8.0 * kT / kPi);
-  const double a = viscosity ? 16.0 / (75.0 * kPi) : 64.0 / (675.0 * kPi);
-  const double b = viscosity ? 16.0 / (45.0 * kPi) : 32.0 / (225.0 * kPi);
-  return 1.0 + a * (dt / tau) * (dt / tau) + b * (dx / lambda) * (dx / lambda);
-}
-
-double slope(const std::vector<double>& x, const std::vector<double>& y) {
-  double mx = 0, my = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    mx += x[i] / static_cast<double>(x.size());
-    my += y[i] / static_cast<double>(x.size());
-  }
-  double sxy = 0, sxx = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    sxy += (x[i] - mx) * (y[i] - my);
-    sxx += (x[i] - mx) * (x[i] - mx);
-  }
-  return sxy / sxx;
-}
+using particles::test::dsmc_discretisation_factor;
+using particles::test::least_squares_slope;
 
 // Per-cell means of ρ, j_x, E and the flux (P_xy or q_y) over some steps.
 struct Profile {
@@ -113,13 +94,13 @@ double ratio(bool couette, const Profile& p, double dt) {
       x.push_back(couette ? s : yc);
       g.push_back(couette ? ux : std::pow(kT, 1.5));
       kT_sum += kT;
-      corr_sum += correction(couette, rho, kT, kDxParticle, dt);
+      corr_sum += dsmc_discretisation_factor(couette, rho, kT, kDxParticle, dt);
       flux += p.flux[u];
     }
     s += 0.5 * ds;
   }
   const auto nf = static_cast<double>(x.size());
-  const double kT = kT_sum / nf, corr = corr_sum / nf, grad = slope(x, g);
+  const double kT = kT_sum / nf, corr = corr_sum / nf, grad = least_squares_slope(x, g);
   flux /= nf;
   if (couette) return -flux / grad * std::sqrt(kT) / (1.016 * (5.0 / 16.0) * std::sqrt(kT / kPi) * corr);
   return -1.5 * flux / grad * std::sqrt(kT) / (1.025 * (75.0 / 64.0) / std::sqrt(kPi) * std::sqrt(kT) * corr);
