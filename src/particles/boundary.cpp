@@ -404,7 +404,7 @@ StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBo
   if (owned != nullptr) {
     for (int d = 0; d < 3; ++d) {
       const auto u = static_cast<std::size_t>(d);
-      if (owned->block.lo[u] < 0 || owned->block.n[u] < 1 || owned->block.lo[u] + owned->block.n[u] > cells.cells(d))
+      if (owned->block.lo[u] < 0 || owned->block.n[u] < 0 || owned->block.lo[u] + owned->block.n[u] > cells.cells(d))
         throw Error("particles::stream: the owned block is not a block of the grid's cells");
     }
     if (owned->block.count() >= static_cast<std::int64_t>(kLeaverCell))

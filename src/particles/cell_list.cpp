@@ -38,9 +38,12 @@ CellList::CellList(const core::Grid& box, double cutoff, std::array<bool, 3> per
 }
 
 CellList::CellList(const ParticleDomain& domain, double cutoff, std::array<bool, 3> periodic)
-    : domain_(&domain), indexer_(domain.global_cells()) {
-  const core::Grid& g = domain.global_cells();
-  const core::Box& b = domain.local_box();
+    : domain_(&domain), indexer_(domain.region_cells()) {
+  // On the region's cells (the whole grid by default), blocks in its indices.
+  const core::Grid& g = domain.region_cells();
+  const core::Box& b = domain.block();
+  if (domain.empty())
+    throw Error(ErrorKind::kConfig, "particles.region", "a pair search on a rank that holds no particle cell");
   std::array<int, 3> ranks{};
   for (int d = 0; d < 3; ++d) {
     const auto u = static_cast<std::size_t>(d);
@@ -213,8 +216,8 @@ std::uint32_t CellList::ghost_colours(int e, const std::array<int, 3>& c, const 
 
 void CellList::setup_links() {
   if (!domain_ || domain_->size() == 1) return;
-  const core::Grid& g = domain_->global_cells();
-  const core::Box& b = domain_->local_box();
+  const core::Grid& g = domain_->region_cells();
+  const core::Box& b = domain_->block();
   for (int e = 1; e < 8; ++e) {
     bool up = true, down = true;
     for (int d = 0; d < 3; ++d)
@@ -236,7 +239,7 @@ void CellList::setup_links() {
     auto add_link = [&](std::vector<Link>& links, const std::array<std::int64_t, 3>& p, bool ghost_side,
                         const std::array<int, 3>& corner) {
       Link l;
-      l.rank = domain_->owner(p[0], p[1], p[2]);
+      l.rank = domain_->region_owner(p[0], p[1], p[2]);
       l.tag = e;
       std::array<int, 3> lo3{}, hi3{};
       for (int d = 0; d < 3; ++d) {

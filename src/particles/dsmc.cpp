@@ -4,6 +4,8 @@
 
 #include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "fluctus/core/error.hpp"
 
@@ -57,17 +59,66 @@ Dsmc::Dsmc(const core::Grid& cells, const DomainBoundaries& bc, const DsmcParams
 Dsmc::Dsmc(const ParticleDomain& domain, const DomainBoundaries& bc, const DsmcParams& params,
            std::unique_ptr<CollisionModel> model, const core::Rng& rng)
     : cells_(domain.local_cells()),
-      global_cells_(domain.global_cells()),
+      global_cells_(domain.region_cells()),
       domain_(std::make_unique<ParticleDomain>(domain)),
-      bc_(bc),
+      bc_(domain.region_boundaries(bc)),
+      grid_bc_(bc),
       params_(params),
       model_(std::move(model)),
       rng_(rng),
       indexer_(cells_),
       store_(static_cast<std::size_t>(cells_.num_cells())) {
   migrator_ = std::make_unique<Migrator>(*domain_);
-  bc_.validate();
+  grid_bc_.validate();
   if (!(params.mass > 0.0)) throw Error(ErrorKind::kConfig, "particles", "mass must be positive");
+}
+
+void Dsmc::adopt_domain() {
+  cells_ = domain_->local_cells();
+  global_cells_ = domain_->region_cells();
+  bc_ = domain_->region_boundaries(grid_bc_);
+  indexer_ = CellIndexer(cells_);
+  migrator_ = std::make_unique<Migrator>(*domain_);
+}
+
+std::size_t Dsmc::shift_region(const std::array<int, 3>& hydro_cells) {
+  if (!domain_) throw Error("Dsmc::shift_region: the engine has no ParticleDomain");
+  ParticleDomain moved = *domain_;
+  moved.shift(hydro_cells);
+  if (model_) {
+    std::array<bool, 3> periodic{};
+    const DomainBoundaries faces = moved.region_boundaries(grid_bc_);
+    for (std::size_t d = 0; d < 3; ++d) periodic[d] = faces.face[d][0].kind == BoundaryKind::kPeriodic;
+    model_->check_geometry(moved, periodic);
+  }
+  const ParticleDomain old = *domain_;
+  *domain_ = moved;
+  // Keep the particles whose cell (on the old region's grid, in global
+  // indices: exact integers, whatever the new grid's origin rounds to) the
+  // new region holds.
+  const CellIndexer was(old.region_cells());
+  const core::Box& now = domain_->region_box();
+  const std::array<int, 3> olo = old.region_box().lo;
+  std::size_t removed = 0;
+  for (std::size_t i = store_.size(); i-- > 0;) {
+    const double* x[3] = {std::as_const(store_).x(0), std::as_const(store_).x(1), std::as_const(store_).x(2)};
+    const auto g = [&](int d) { return static_cast<int>(was.index(x[d][i], d)) + olo[static_cast<std::size_t>(d)]; };
+    if (now.contains(g(0), g(1), g(2))) continue;
+    store_.remove(i);
+    ++removed;
+  }
+  adopt_domain();
+  if (model_) {
+    // The state of the cells still held, by global id; -1: a newly covered cell.
+    std::vector<std::int64_t> from(domain_->num_local_cells(), -1);
+    for (std::size_t c = 0; c < from.size(); ++c)
+      if (const auto o = old.local_cell_of(domain_->global_cell_id(c))) from[c] = static_cast<std::int64_t>(*o);
+    model_->remap_cells(cells_, from);
+  }
+  store_.set_num_cells(static_cast<std::size_t>(cells_.num_cells()));
+  leavers_listed_ = false;
+  sort();
+  return removed;
 }
 
 std::uint32_t Dsmc::step_key() const {
@@ -84,7 +135,7 @@ StreamStats Dsmc::stream(double dt) {
   // lists the particles that left it.
   const std::uint32_t step = step_key();
   if (domain_ && domain_->size() > 1) {
-    const OwnedCells owned{domain_->local_box(), &leavers_};
+    const OwnedCells owned{domain_->block(), &leavers_};
     const StreamStats s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
     leavers_listed_ = true;
     return s;
@@ -112,8 +163,9 @@ CollisionStats Dsmc::collide(double dt) {
   // The grid-free models pair across periodic faces: the boundaries say which.
   for (std::size_t d = 0; d < 3; ++d) ctx.periodic[d] = bc_.face[d][0].kind == BoundaryKind::kPeriodic;
   if (domain_) {
+    // Keyed by the cells' ids on the whole grid (the region's position does not matter).
     ctx.global_lo = domain_->local_box().lo;
-    ctx.global_cells = global_cells_.cells();
+    ctx.global_cells = domain_->global_cells().cells();
     ctx.domain = domain_.get();
   }
   const CollisionStats s = model_->collide(store_, ctx);

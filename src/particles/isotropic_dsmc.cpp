@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "fluctus/core/error.hpp"
+#include "fluctus/particles/particle_domain.hpp"
 
 namespace fluctus::particles {
 
@@ -42,8 +43,9 @@ CellList& PairListCache::get(const CollisionContext& ctx, const std::string& mod
     origin[u] = ctx.cells.origin(d);
     length[u] = ctx.cells.length(d);
   }
+  const core::Box region = ctx.domain ? ctx.domain->region() : core::Box{};
   if (!list_ || domain_ != ctx.domain || periodic_ != ctx.periodic || cells_ != cells || origin_ != origin ||
-      length_ != length) {
+      length_ != length || region_ != region) {
     list_ = ctx.domain ? std::make_unique<CellList>(*ctx.domain, cutoff_, ctx.periodic)
                        : std::make_unique<CellList>(ctx.cells, cutoff_, ctx.periodic);
     domain_ = ctx.domain;
@@ -51,6 +53,7 @@ CellList& PairListCache::get(const CollisionContext& ctx, const std::string& mod
     cells_ = cells;
     origin_ = origin;
     length_ = length;
+    region_ = region;
   }
   return *list_;
 }
@@ -74,7 +77,14 @@ double GridFreeModel::suggested_dt(double number_density, double k_B_T, double d
 }
 
 void GridFreeModel::check_geometry(const ParticleDomain& domain, const std::array<bool, 3>& periodic) const {
-  (void)CellList(domain, params_.diameter, periodic);
+  // The pair search's ghost layout needs equal blocks: with a region, whole
+  // rank blocks or none (checked alike on every rank, so all refuse together).
+  if (!domain.region_of_whole_blocks())
+    throw Error(ErrorKind::kConfig, "particles.region",
+                "'" + name() + "' needs a particle region made of whole rank blocks along every split direction "
+                "(its pair search exchanges ghosts between equal blocks): move the region's faces onto rank-block "
+                "faces, or run on fewer ranks");
+  if (!domain.empty()) (void)CellList(domain, params_.diameter, periodic);
 }
 
 IsotropicDsmc::IsotropicDsmc(const DsmcParams& params, const core::Grid& /*cells*/)

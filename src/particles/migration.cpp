@@ -14,7 +14,7 @@ namespace fluctus::particles {
 
 Migrator::Migrator(const ParticleDomain& domain)
     : domain_(&domain),
-      global_(domain.global_cells()),
+      global_(domain.region_cells()),
       send_count_(static_cast<std::size_t>(domain.size()), 0),
       recv_count_(static_cast<std::size_t>(domain.size()), 0),
       send_offset_(static_cast<std::size_t>(domain.size()) + 1, 0),
@@ -32,7 +32,7 @@ MigrationStats Migrator::collect(ParticleStore& store, const std::vector<std::ui
   // 1. The leavers: their destinations, and their gaps' places (the cell that
   // held the slot at the last sort). Without the stream's list, every
   // particle's global cell: a local cell for the stayers (into the cell buffer).
-  const core::Box& box = domain_->local_box();
+  const core::Box& box = domain_->block();
   const std::size_t n = store.size();
   leaving_.clear();
   dest_.clear();
@@ -44,7 +44,7 @@ MigrationStats Migrator::collect(ParticleStore& store, const std::vector<std::ui
   const auto leave = [&](std::uint32_t i) {
     cell[i] = store.sorted_cell_of_slot(i);
     leaving_.push_back(i);
-    dest_.push_back(domain_->owner(g[0], g[1], g[2]));
+    dest_.push_back(domain_->region_owner(g[0], g[1], g[2]));
   };
   if (leavers == nullptr) {
     for (std::size_t i = 0; i < n; ++i)
@@ -125,7 +125,7 @@ MigrationStats Migrator::exchange(ParticleStore& store) {
   for (std::size_t m = 0; m < na; ++m) {
     const Record& r = recv_[m];
     std::array<std::int64_t, 3> g{};
-    if (!global_.block_cell(r.x[0], r.x[1], r.x[2], dom.local_box(), g, arrival_cell_[m]))
+    if (!global_.block_cell(r.x[0], r.x[1], r.x[2], dom.block(), g, arrival_cell_[m]))
       throw Error(ErrorKind::kRuntime, "particle id " + std::to_string(r.id),
                   "Migrator: received a particle this rank does not own");
     arrival_order_[m] = static_cast<std::uint32_t>(m);
@@ -144,7 +144,7 @@ MigrationStats Migrator::exchange(ParticleStore& store) {
   // window, which the sort then widens.
   constexpr std::uint32_t kAppend = std::numeric_limits<std::uint32_t>::max();
   std::uint32_t* cell = store.cell_buffer();
-  const auto row = static_cast<std::uint32_t>(dom.local_box().n[0]);
+  const auto row = static_cast<std::uint32_t>(dom.block().n[0]);
   arrival_slot_.assign(na, kAppend);
   spare_.clear();  // the leavers' slots no arrival took
   std::size_t appended = 0;

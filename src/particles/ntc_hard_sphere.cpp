@@ -252,11 +252,27 @@ double NtcHardSphere::suggested_dt(double number_density, double k_B_T, double d
 }
 
 void NtcHardSphere::save(io::H5File& file, const std::string& group, const ParticleDomain& domain) const {
-  std::vector<std::int64_t> ids(vr_max_.size());
-  for (std::size_t c = 0; c < ids.size(); ++c) ids[c] = static_cast<std::int64_t>(domain.global_cell_id(c));
+  // The cells this rank holds (none on an empty block, whose one placeholder cell is not saved).
+  const std::size_t n = std::min(domain.num_local_cells(), vr_max_.size());
+  std::vector<std::int64_t> ids(n);
+  for (std::size_t c = 0; c < n; ++c) ids[c] = static_cast<std::int64_t>(domain.global_cell_id(c));
   file.write_gathered(group + "/cell_id", ids);
-  file.write_gathered(group + "/vr_max", vr_max_);
-  file.write_gathered(group + "/remainder", remainder_);
+  file.write_gathered(group + "/vr_max", std::vector<double>(vr_max_.begin(), vr_max_.begin() + static_cast<std::ptrdiff_t>(n)));
+  file.write_gathered(group + "/remainder",
+                      std::vector<double>(remainder_.begin(), remainder_.begin() + static_cast<std::ptrdiff_t>(n)));
+}
+
+void NtcHardSphere::remap_cells(const core::Grid& cells, const std::vector<std::int64_t>& from) {
+  const auto n = static_cast<std::size_t>(cells.num_cells());
+  if (from.size() > n) throw Error("NtcHardSphere::remap_cells: more sources than cells");
+  std::vector<double> vr(n, params_.vr_max_init), rem(n, 0.0);
+  for (std::size_t c = 0; c < from.size(); ++c)
+    if (from[c] >= 0) {
+      vr[c] = vr_max_.at(static_cast<std::size_t>(from[c]));
+      rem[c] = remainder_.at(static_cast<std::size_t>(from[c]));
+    }
+  vr_max_ = std::move(vr);
+  remainder_ = std::move(rem);
 }
 
 void NtcHardSphere::restore(const io::H5File& file, const std::string& group, const ParticleDomain& domain) {

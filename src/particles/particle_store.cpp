@@ -33,6 +33,14 @@ CellIndexer::CellIndexer(const core::Grid& cells) {
 
 ParticleStore::ParticleStore(std::size_t num_cells) : offsets_(num_cells + 2, 0), num_cells_(num_cells) {}
 
+void ParticleStore::set_num_cells(std::size_t num_cells) {
+  if (drops_ > 0) throw Error("ParticleStore::set_num_cells: particles are marked for removal at the next sort");
+  offsets_.assign(num_cells + 2, 0);
+  num_cells_ = num_cells;
+  sorted_ = false;
+  cells_recorded_ = false;
+}
+
 void ParticleStore::grow(std::size_t n) {
   cells_recorded_ = false;
   // 32-bit sort keys and cell offsets: one rank holds fewer than 2^32 particles.

@@ -87,12 +87,14 @@ const std::vector<std::string>& hydro_species_component_names() {
 }
 
 void sample_onto_hydro(const ParticleStore& store, const core::Grid& cells, const std::array<int, 3>& f,
-                       double mass, double n_eff, core::Field& out) {
+                       double mass, double n_eff, core::Field& out, const std::array<int, 3>& offset) {
   if (!store.sorted()) throw Error("sample_onto_hydro: the store is not sorted by cell");
   const core::Box& hb = out.layout().box;
-  for (int d = 0; d < 3; ++d)
-    if (hb.n[static_cast<std::size_t>(d)] * f[static_cast<std::size_t>(d)] != cells.cells(d))
+  for (int d = 0; d < 3; ++d) {
+    const auto u = static_cast<std::size_t>(d);
+    if (cells.cells(d) % f[u] != 0 || offset[u] < 0 || offset[u] + cells.cells(d) / f[u] > hb.n[u])
       throw Error("sample_onto_hydro: the particle cells do not refine the field's cells");
+  }
   if (store.num_cells() != static_cast<std::size_t>(cells.num_cells()) || out.num_components() != 6)
     throw Error("sample_onto_hydro: the store, grid and field do not describe the same cells");
   const double w = n_eff * mass / (cells.cell_volume() * f[0] * f[1] * f[2]);
@@ -120,7 +122,7 @@ void sample_onto_hydro(const ParticleStore& store, const core::Grid& cells, cons
           s2 += vx[p] * vx[p] + vy[p] * vy[p] + vz[p] * vz[p];
           n1 += sp[p] == 1 ? 1u : 0u;
         }
-        const int I = i / f[0], J = j / f[1], K = k / f[2];
+        const int I = offset[0] + i / f[0], J = offset[1] + j / f[1], K = offset[2] + k / f[2];
         out(0, I, J, K) += w * store.cell_count(c);
         out(1, I, J, K) += w * sx;
         out(2, I, J, K) += w * sy;

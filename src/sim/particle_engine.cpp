@@ -45,7 +45,7 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
       phases_{timers.phase(phase_prefix + ".stream"), timers.phase(phase_prefix + ".sort"),
               timers.phase(phase_prefix + ".collide")},
       params_(params),
-      domain_(dec, params.refinement),
+      domain_(dec, params.refinement, params.region),
       rng_(seed),
       now_(dec.make_field(particles::hydro_species_component_names(), 0)),
       sum_(dec.make_field(particles::hydro_species_component_names(), 0)) {
@@ -54,7 +54,8 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
     model = particle_collision_models().create(params_.collision_model, params_.dsmc, domain_.local_cells());
     // Checked here, not at the first step (throws kConfig).
     std::array<bool, 3> periodic{};
-    for (std::size_t d = 0; d < 3; ++d) periodic[d] = bc.face[d][0].kind == particles::BoundaryKind::kPeriodic;
+    const particles::DomainBoundaries faces = domain_.region_boundaries(bc);  // the region's
+    for (std::size_t d = 0; d < 3; ++d) periodic[d] = faces.face[d][0].kind == particles::BoundaryKind::kPeriodic;
     model->check_geometry(domain_, periodic);
     if (model->one_molecule_per_particle() && std::fabs(params_.dsmc.n_eff - 1.0) > 1e-9)
       throw Error(ErrorKind::kConfig, "particles.particles_per_cell",
@@ -69,7 +70,7 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
   const auto r = static_cast<std::uint64_t>(domain_.rank()), P = static_cast<std::uint64_t>(domain_.size());
   const auto slice = [N, P](std::uint64_t q) { return N / P * q + std::min(q, N % P); };
   const std::uint64_t begin = slice(r), end = slice(r + 1);
-  particles::init_gas(dsmc_->store(), domain_.global_cells(), params_.init, params_.dsmc.mass, rng_, begin, end);
+  particles::init_gas(dsmc_->store(), domain_.region_cells(), params_.init, params_.dsmc.mass, rng_, begin, end);
   dsmc_->sort();
 }
 
@@ -99,6 +100,12 @@ void ParticleEngine::advance(std::uint64_t key, double dt) {
   now_valid_ = false;
 }
 
+std::size_t ParticleEngine::shift_region(const std::array<int, 3>& hydro_cells) {
+  const std::size_t removed = dsmc_->shift_region(hydro_cells);
+  now_valid_ = false;
+  return removed;
+}
+
 void ParticleEngine::accumulate() {
   sample_now();
   for (int c = 0; c < sum_.num_components(); ++c) {
@@ -111,8 +118,17 @@ void ParticleEngine::accumulate() {
 
 void ParticleEngine::sample_now() const {
   if (now_valid_) return;
-  particles::sample_onto_hydro(dsmc_->store(), dsmc_->cells(), domain_.refinement(), params_.dsmc.mass,
-                               params_.dsmc.n_eff, now_);
+  if (dsmc_->domain()->empty()) {
+    now_.fill(0.0);
+  } else {
+    // The particle block's first hydro cell in the field's local indices.
+    const core::Box& pb = dsmc_->domain()->local_box();
+    const core::Box& hb = dec_->local_box();
+    std::array<int, 3> offset{};
+    for (std::size_t u = 0; u < 3; ++u) offset[u] = pb.lo[u] / dsmc_->domain()->refinement()[u] - hb.lo[u];
+    particles::sample_onto_hydro(dsmc_->store(), dsmc_->cells(), dsmc_->domain()->refinement(), params_.dsmc.mass,
+                                 params_.dsmc.n_eff, now_, offset);
+  }
   now_valid_ = true;
 }
 
@@ -170,7 +186,7 @@ void ParticleEngine::save(io::H5File& file, const std::string& group) const {
     file.write_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_,
                      c, *dec_);
   // Per-cell model state (NTC: v_r,max and the candidate remainder), keyed by global cell id.
-  if (const particles::CollisionModel* model = dsmc_->model()) model->save(file, group, domain_);
+  if (const particles::CollisionModel* model = dsmc_->model()) model->save(file, group, *dsmc_->domain());
 }
 
 void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
@@ -184,7 +200,7 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   const std::size_t N = id.size();
   for (const auto& v : a)
     if (v.size() != N) throw Error(ErrorKind::kIo, file.path(), "particle arrays of different lengths in " + g);
-  const auto r = static_cast<std::size_t>(domain_.rank()), P = static_cast<std::size_t>(domain_.size());
+  const auto r = static_cast<std::size_t>(dsmc_->domain()->rank()), P = static_cast<std::size_t>(dsmc_->domain()->size());
   const std::size_t b = N * r / P, e = N * (r + 1) / P;
   particles::ParticleStore& s = dsmc_->store();
   s.resize(e - b);
@@ -199,7 +215,7 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   dsmc_->sort();
   samples_ = file.read_attribute_int(group, "samples");
   particles::CollisionStats tot;
-  if (domain_.rank() == 0) {
+  if (dsmc_->domain()->rank() == 0) {
     tot.collisions = static_cast<std::uint64_t>(file.read_attribute_int(group, "collisions"));
     tot.candidates = static_cast<std::uint64_t>(file.read_attribute_int(group, "candidates"));
   }
@@ -207,7 +223,7 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   for (int c = 0; c < sum_.num_components(); ++c)
     file.read_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_, c,
                     *dec_);
-  if (particles::CollisionModel* model = dsmc_->model()) model->restore(file, group, domain_);
+  if (particles::CollisionModel* model = dsmc_->model()) model->restore(file, group, *dsmc_->domain());
   now_valid_ = false;
 }
 

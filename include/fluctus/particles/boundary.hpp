@@ -81,7 +81,7 @@ StreamStats stream(ParticleStore& store, const core::Grid& cells, const DomainBo
 /// particles that streamed out of it are listed, ascending, for
 /// Migrator::migrate (which then need not look at the others).
 struct OwnedCells {
-  core::Box block;                                ///< in the grid's cell indices
+  core::Box block;                                ///< in the grid's cell indices (may be empty: all leave)
   std::vector<std::uint32_t>* leavers = nullptr;  ///< cleared, then filled
 };
 

@@ -150,6 +150,11 @@ class CollisionModel {
   /// `group` of a checkpoint, keyed by global cell id so that any rank count
   /// restores it. Collective. Nothing for a model without per-cell state.
   virtual void save(io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) const {}
+  /// \brief The model's cells became `cells` (a moved particle region): new
+  /// local cell c takes the state of old local cell from[c], or a fresh state
+  /// for from[c] = −1 (from has one entry per cell this rank holds: none when
+  /// its block is empty). Nothing for a model without per-cell state.
+  virtual void remap_cells(const core::Grid& /*cells*/, const std::vector<std::int64_t>& /*from*/) {}
   /// \brief Restores what save() wrote, for the cells of this rank's block of `domain`.
   /// \throws Error (kConfig) if the group holds no state of this model
   virtual void restore(const io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) {}

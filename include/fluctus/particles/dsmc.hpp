@@ -55,8 +55,12 @@ class Dsmc {
   [[nodiscard]] const ParticleStore& store() const { return store_; }
   /// \brief The cells this engine sorts and collides (this rank's block on a ParticleDomain).
   [[nodiscard]] const core::Grid& cells() const { return cells_; }
-  /// \brief The cells of the whole domain (== cells() on one process).
+  /// \brief The cells particles stream in: the region's on a ParticleDomain
+  /// (ParticleDomain::region_cells(), the whole grid by default), == cells() on one process.
   [[nodiscard]] const core::Grid& global_cells() const { return global_cells_; }
+  /// \brief The faces the particles meet: on a ParticleDomain, those of its
+  /// region (ParticleDomain::region_boundaries: open inside the grid).
+  [[nodiscard]] const DomainBoundaries& boundaries() const { return bc_; }
   /// \brief The domain of an MPI engine, nullptr for one built on a grid.
   [[nodiscard]] const ParticleDomain* domain() const { return domain_.get(); }
   /// \brief Global id of local linear cell c.
@@ -69,7 +73,7 @@ class Dsmc {
   [[nodiscard]] std::uint64_t step_count() const { return step_; }
 
   /// \brief Counts every face crossing of the following stream() calls on
-  /// `tally` (nullptr: none; not owned). Its grid must cover global_cells();
+  /// `tally` (nullptr: none; not owned). Its grid must cover global_cells() (the region);
   /// on many ranks each rank tallies its own particles (sum them to get Φ_p).
   void set_face_tally(FaceTally* tally) { tally_ = tally; }
   [[nodiscard]] FaceTally* face_tally() const { return tally_; }
@@ -96,11 +100,22 @@ class Dsmc {
   void set_collision_totals(const CollisionStats& totals) { total_ = totals; }
   /// \brief The collision model, for restoring its state.
   [[nodiscard]] CollisionModel* model() { return model_.get(); }
+  /// \brief Moves the region of the ParticleDomain by whole hydro cells
+  /// (ParticleDomain::shift): the particles in cells the region leaves are
+  /// removed (a caller that needs their sums takes them first), those in the
+  /// cells it keeps stay with the cells' owners, and the collision model keeps
+  /// the state of every cell still in the region (CollisionModel::remap_cells;
+  /// newly covered cells start fresh, and empty: the caller fills them).
+  /// Collective (the store is sorted again). Returns the particles removed on this rank.
+  /// \throws Error (kConfig) for a region leaving the grid (nothing changes), or without a domain
+  std::size_t shift_region(const std::array<int, 3>& hydro_cells);
   /// \brief Memory per particle in bytes: the store's (ParticleStore::bytes_per_particle)
   /// plus the model's per-cell state and scratch divided by the particles.
   [[nodiscard]] double bytes_per_particle() const;
 
  private:
+  // Cells, grids and faces from domain_ (after construction or a shift).
+  void adopt_domain();
   // step_ as the 32-bit step of the random numbers (throws past 2^32 − 1).
   [[nodiscard]] std::uint32_t step_key() const;
 
@@ -109,6 +124,7 @@ class Dsmc {
   std::unique_ptr<ParticleDomain> domain_;
   std::unique_ptr<Migrator> migrator_;
   DomainBoundaries bc_;
+  DomainBoundaries grid_bc_;  // the global box's faces (bc_ is the region's)
   DsmcParams params_;
   std::unique_ptr<CollisionModel> model_;
   core::Rng rng_;

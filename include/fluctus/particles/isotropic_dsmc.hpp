@@ -10,6 +10,7 @@
 #include "fluctus/core/grid.hpp"
 #include "fluctus/particles/cell_list.hpp"
 #include "fluctus/particles/collision_model.hpp"
+#include "fluctus/particles/particle_domain.hpp"
 
 namespace fluctus::particles {
 
@@ -37,6 +38,7 @@ class PairListCache {
   std::array<bool, 3> periodic_{};
   std::array<int, 3> cells_{};
   std::array<double, 3> origin_{}, length_{};
+  core::Box region_{};  // the domain's region the list was made for
 };
 
 /// \brief What the two grid-free models share: the parameters, the rate
@@ -53,7 +55,8 @@ class GridFreeModel : public CollisionModel {
   /// \brief True: pairs collide by their real distance.
   [[nodiscard]] bool one_molecule_per_particle() const override { return true; }
   /// \brief Builds the CellList of the domain once (periodic lengths ≥ 2 D,
-  /// rank blocks that are unions of the pair search cells).
+  /// rank blocks that are unions of the pair search cells; a region made of
+  /// whole rank blocks, ParticleDomain::region_of_whole_blocks).
   void check_geometry(const ParticleDomain& domain, const std::array<bool, 3>& periodic) const override;
   /// \brief The pair search, nullptr before the first sweep.
   [[nodiscard]] const CellList* cell_list() const { return pairs_.list(); }
@@ -87,6 +90,13 @@ class GridFreeModel : public CollisionModel {
 
 template <class F>
 CollisionStats GridFreeModel::sweep(ParticleStore& store, const CollisionContext& ctx, F&& collide_pair) {
+  // A rank without particle cells has no pairs and no ghost links (its
+  // neighbours' links stay inside the region: check_geometry).
+  if (ctx.domain != nullptr && ctx.domain->empty()) {
+    last_ = CollisionVirial{{}, ctx.dt, 1};  // (its time as on every rank: sum_over_ranks)
+    total_.add(last_);
+    return {};
+  }
   CellList& list = pairs_.get(ctx, name());
   list.build(store);
   const Pairs p{list.v(0), list.v(1), list.v(2), list.id(), gamma_ * ctx.dt};

@@ -19,7 +19,8 @@ struct MigrationStats {
 /// \brief Sends every particle whose cell another rank owns to that rank, and
 /// records every particle's LOCAL cell in the store's cell buffer, so that the
 /// next ParticleStore::sort_by_cell uses exactly the cells a one-rank run
-/// would (cells are found on the global grid: ParticleDomain).
+/// would (cells are found on the region's grid, ParticleDomain::region_cells(),
+/// the whole grid by default; a rank with an empty block sends all it holds).
 ///
 /// A particle may go to any rank (a fast particle, a periodic wrap across a
 /// thin block): destinations come from the owner map, counts travel by one
@@ -39,7 +40,7 @@ class Migrator {
   explicit Migrator(const ParticleDomain& domain);
 
   /// \brief Collective over the domain's communicator. Positions must lie in
-  /// the global box (streaming keeps them there).
+  /// the region's box (streaming keeps them there).
   MigrationStats migrate(ParticleStore& store);
   /// \brief As migrate(store), when the stream recorded every particle's local
   /// cell and listed those outside the block (OwnedCells): only the listed

@@ -48,6 +48,9 @@ class NtcHardSphere final : public CollisionModel {
   /// \brief Datasets cell_id, vr_max and remainder under `group` (gathered in rank order).
   void save(io::H5File& file, const std::string& group, const ParticleDomain& domain) const override;
   void restore(const io::H5File& file, const std::string& group, const ParticleDomain& domain) override;
+  /// \brief v_r,max and remainders follow their cells; a new cell starts at
+  /// DsmcParams::vr_max_init with no remainder.
+  void remap_cells(const core::Grid& cells, const std::vector<std::int64_t>& from) override;
   /// \brief Whether the sweep tests eight cells' candidates at once on a CPU
   /// with AVX-512 (the default) or one candidate at a time. Both give bitwise
   /// the same states; for tests and benchmarks.

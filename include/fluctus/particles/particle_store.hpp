@@ -99,6 +99,10 @@ class ParticleStore {
   [[nodiscard]] std::size_t size() const { return size_; }
   [[nodiscard]] std::size_t capacity() const { return x_[0].size(); }
   [[nodiscard]] std::size_t num_cells() const { return num_cells_; }
+  /// \brief Sets the number of sorting cells (a moved particle region): the
+  /// particles stay, the sort and any recorded cells are forgotten.
+  /// \throws Error if particles are marked for removal (drop_at_sort) since the last sort
+  void set_num_cells(std::size_t num_cells);
   /// \brief Makes room for `n` particles without changing size().
   void reserve(std::size_t n);
   /// \brief Sets size() to n (new slots zero, id 0): for filling arrays directly.

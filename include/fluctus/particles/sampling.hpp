@@ -38,8 +38,11 @@ void sample_hydro(const ParticleStore& store, const core::Grid& cells, double ma
 /// (particle cell (i, j, k) lies in hydro cell (i / f_x, j / f_y, k / f_z)).
 /// Each particle stands for N_ef molecules of mass m; the volume is the
 /// hydro cell's (f_x f_y f_z particle cells). Requires store.sorted() on `cells`.
+/// With a particle region (ParticleDomain), the particle cells cover part of
+/// the block: they start at hydro cell `offset` of `out` (local indices), and
+/// the hydro cells outside them get zero.
 void sample_onto_hydro(const ParticleStore& store, const core::Grid& cells, const std::array<int, 3>& refinement,
-                       double mass, double n_eff, core::Field& out);
+                       double mass, double n_eff, core::Field& out, const std::array<int, 3>& offset = {0, 0, 0});
 
 /// \brief Accumulates sample_hydro over many steps and gives the averages.
 class HydroSampler {

@@ -51,6 +51,9 @@ class ParticleEngine {
   /// migration), collide, each timed; its random numbers keyed by `key`.
   /// Collective.
   void advance(std::uint64_t key, double dt);
+  /// \brief Moves the particle region by whole hydro cells (particles::Dsmc::shift_region);
+  /// returns the particles removed on this rank. Collective.
+  std::size_t shift_region(const std::array<int, 3>& hydro_cells);
   /// \brief Adds the current state's sample to the running sums (one more sample).
   void accumulate();
 
@@ -81,7 +84,8 @@ class ParticleEngine {
 
   [[nodiscard]] const particles::Dsmc& dsmc() const { return *dsmc_; }
   [[nodiscard]] particles::Dsmc& dsmc() { return *dsmc_; }
-  [[nodiscard]] const particles::ParticleDomain& domain() const { return domain_; }
+  /// \brief The engine's domain (its region moves with shift_region).
+  [[nodiscard]] const particles::ParticleDomain& domain() const { return *dsmc_->domain(); }
   [[nodiscard]] const ParticlesParams& params() const { return params_; }
 
  private:
@@ -91,7 +95,7 @@ class ParticleEngine {
   core::Timers* timers_;
   std::array<std::size_t, 3> phases_;  ///< stream, sort (incl. migration), collide
   ParticlesParams params_;
-  particles::ParticleDomain domain_;
+  particles::ParticleDomain domain_;  ///< at construction (the engine's own: dsmc_->domain())
   core::Rng rng_;
   std::unique_ptr<particles::Dsmc> dsmc_;
   mutable core::Field now_;          ///< instantaneous sample (hydro cells)

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "fluctus/core/config.hpp"
@@ -27,6 +28,9 @@ struct ParticlesParams {
   double dt_over_tau = 0.2;             ///< with run.dt = 0: dt = this × mean collision time
   std::uint32_t seed = 0;               ///< 0: run.seed
   double mean_density = 1.0;            ///< mean mass density ρ̄ (mass/length³)
+  /// \brief The particle region in global hydro cells (ParticleDomain; none:
+  /// the whole grid). Not a deck key of [particles]: the hybrid sets its patch.
+  std::optional<core::Box> region;
 };
 
 /// \brief What the `[particles]` section of a deck gives.
