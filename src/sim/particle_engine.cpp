@@ -174,6 +174,11 @@ void ParticleEngine::write_particles(io::H5File& file, const std::string& group)
 
 void ParticleEngine::save(io::H5File& file, const std::string& group) const {
   file.create_group(group);
+  // A region other than the whole grid (moved or not): lo and n in hydro cells.
+  if (const particles::ParticleDomain& dom = *dsmc_->domain(); !dom.whole_grid()) {
+    const core::Box& r = dom.region();
+    file.write_attribute(group, "region", std::vector<std::int64_t>{r.lo[0], r.lo[1], r.lo[2], r.n[0], r.n[1], r.n[2]});
+  }
   write_store(file, group + "/store", dsmc_->store());
   file.write_attribute(group, "samples", samples_);
   // Collision totals: global sums (a restart on another rank count gives them to rank 0).
@@ -190,6 +195,19 @@ void ParticleEngine::save(io::H5File& file, const std::string& group) const {
 }
 
 void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
+  // The region where the checkpoint had it (the engine's may have been moved since).
+  const particles::ParticleDomain& dom = *dsmc_->domain();
+  const bool has_region = file.has_attribute(group, "region");
+  if (has_region || !dom.whole_grid()) {
+    const std::vector<std::int64_t> r = has_region ? file.read_attribute_ints(group, "region") : std::vector<std::int64_t>{};
+    const core::Box& now = dom.region();
+    if (r.size() != 6 || r[3] != now.n[0] || r[4] != now.n[1] || r[5] != now.n[2])
+      throw Error(ErrorKind::kConfig, file.path(),
+                  "cannot restart: the checkpoint's particle region is not a shift of this run's");
+    const std::array<int, 3> by{static_cast<int>(r[0]) - now.lo[0], static_cast<int>(r[1]) - now.lo[1],
+                                static_cast<int>(r[2]) - now.lo[2]};
+    if (by != std::array<int, 3>{0, 0, 0}) (void)dsmc_->shift_region(by);
+  }
   // Whole arrays on every rank, this rank's slice into the store, then the
   // migration sends each particle to its owner: any rank count can restart.
   const std::string g = group + "/store";

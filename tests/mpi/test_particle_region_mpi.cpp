@@ -6,7 +6,9 @@
 // region [1,6)); the region's faces inside the grid are open (the particles
 // leaving are removed, and as many as free flight predicts); a periodic
 // direction the region spans stays periodic, a wall it reaches stays a wall;
-// sampling onto the hydro cells fills the region's cells only; a shift by a
+// a FaceTally on the region's grid counts every removal (mass, and the
+// energy the gas lost to round-off); sampling onto the hydro cells fills the
+// region's cells only; a shift by a
 // hydro cell removes exactly the particles of the cells it leaves, keeps the
 // collision state of the cells it keeps, and runs on bitwise on any rank count.
 //
@@ -40,7 +42,9 @@
 #include "fluctus/core/error.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/particles/boundary.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/isotropic_dsmc.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
@@ -85,6 +89,8 @@ struct Outcome {
   int empty_ranks = 0;
   double sampled_mass = 0, sampled_outside = 0;  // Σ ρ V over the region's hydro cells, and elsewhere
   std::int64_t count_before_sample = 0;
+  double tally_mass = 0, tally_energy = 0;  // inflow through the region's boundary (tally), all ranks
+  double energy_change = 0;                 // Σ m v²/2 at the end − at the start (before a shift)
 };
 
 /// The region on the decomposition of `comm` (ranks per direction `split`):
@@ -110,6 +116,14 @@ Outcome run(MPI_Comm comm, std::array<int, 3> split, bool shift, bool whole_grid
   init_gas(dsmc.store(), domain.region_cells(), g, p.mass, rng, n * r / P, n * (r + 1) / P);
   dsmc.sort();
   out.empty_ranks = static_cast<int>(c.sum(std::int64_t{domain.empty() ? 1 : 0}));
+  // Every crossing of the region's faces, on the region's grid (the x faces
+  // are its boundary; z walls tally out and back in, net zero).
+  FaceTally tally(dsmc.global_cells(), p.mass);
+  const core::FaceSet boundary =
+      core::FaceSet::box_boundary(dsmc.global_cells(), dsmc.global_cells().box(), {false, true, false});
+  tally.select(boundary);
+  if (!whole_grid_faces) dsmc.set_face_tally(&tally);
+  const double e0 = c.sum(totals(dsmc.store(), p.mass).kinetic_energy);
   DomainBoundaries broken = dsmc.boundaries();
   broken.face[0] = {FaceBoundary::periodic(), FaceBoundary::periodic()};
   const auto step = [&](int s) {
@@ -131,6 +145,11 @@ Outcome run(MPI_Comm comm, std::array<int, 3> split, bool shift, bool whole_grid
     out.removed += k;
   }
   if (whole_grid_faces) return out;
+  out.energy_change = c.sum(totals(dsmc.store(), p.mass).kinetic_energy) - e0;
+  const FaceFlux inflow = tally.inflow(boundary);
+  out.tally_mass = c.sum(inflow.mass);
+  out.tally_energy = c.sum(inflow.energy);
+  dsmc.set_face_tally(nullptr);
   // Sampling onto the hydro cells: the region's cells hold the mass, the others zero.
   core::Field f = dec.make_field(hydro_species_component_names(), 0);
   const core::Box& pb = domain.local_box();
@@ -181,6 +200,7 @@ void expect_same(const Outcome& a, const Outcome& b) {
   EXPECT_EQ(differ, 0u);
   EXPECT_EQ(hash(a.particles), hash(b.particles));
   EXPECT_EQ(a.removed, b.removed);
+  EXPECT_EQ(a.tally_mass, b.tally_mass);
   EXPECT_EQ(a.shifted_out, b.shifted_out);
 }
 
@@ -273,6 +293,10 @@ TEST(ParticleRegion, OpenFacesRemoveTheFreeFlightOutflow) {
   // Every removal is a particle fewer; sampling sees exactly the rest, in the region's cells only.
   const auto initial = static_cast<std::int64_t>(kPerCell * 5 * 2 * 4 * 2);
   EXPECT_EQ(static_cast<std::int64_t>(r.particles.size()), initial - r.removed);
+  // The tally of the region's faces accounts for every removal: mass and energy out.
+  EXPECT_EQ(r.tally_mass, -static_cast<double>(r.removed));
+  EXPECT_NEAR(r.tally_energy, r.energy_change, 1e-10 * std::fabs(r.energy_change));
+  EXPECT_LT(r.energy_change, 0.0);
   EXPECT_GT(r.removed, 5 * r.first_removed);
   EXPECT_NEAR(r.sampled_mass, static_cast<double>(r.count_before_sample) * gas_params().n_eff, 1e-9);
   EXPECT_EQ(r.sampled_outside, 0.0);

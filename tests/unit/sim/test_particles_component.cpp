@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -258,5 +259,70 @@ TEST(ParticlesComponent, SubstepKeysAreUniqueAndBounded) {
     EXPECT_EQ(std::string(e.what()), "k.toml:2:9: run.steps: 4 particle substeps per step over run.steps = "
                                      "1073741825 steps give more than 2^32 particle steps (the random numbers key "
                                      "a particle step by 32 bits): fewer substeps or fewer steps");
+  }
+}
+
+// The engine a hybrid owns, with a particle region: the gas fills the
+// region only, the sampled fields hold all its mass in the region's hydro
+// cells (zero elsewhere), a shift moves them, and a checkpoint restores the
+// moved region, its particles and samples into a fresh engine, which then
+// runs on bitwise.
+TEST(ParticleEngine, RegionSamplingShiftAndCheckpoint) {
+  const test::TempDir dir("engine_region");
+  const core::Grid grid({6, 4, 1}, {6.0, 4.0, 1.0});
+  const core::Decomposition dec(grid, core::Comm::world(), {true, true, true});
+  core::Timers timers;
+  sim::ParticlesParams p;
+  p.dsmc.n_eff = 0.5;
+  p.init.num_particles = 600;  // 50 per hydro cell of the region
+  p.region = core::Box{{1, 1, 0}, {3, 2, 1}};
+  const auto bc = particles::DomainBoundaries::all(particles::FaceBoundary::periodic());
+  sim::ParticleEngine e(dec, timers, p, bc, 9, "patch");
+  const auto mass_in = [&](const core::Field& f, const core::Box& region, double& outside) {
+    double in = 0;
+    outside = 0;
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 6; ++i) (region.contains(i, j, 0) ? in : outside) += f(0, i, j, 0);
+    return in;
+  };
+  double outside = 1;
+  EXPECT_NEAR(mass_in(e.sampled(), *p.region, outside), 600 * 0.5, 1e-9);
+  EXPECT_EQ(outside, 0.0);
+  for (int s = 0; s < 3; ++s) e.advance(sim::particle_step_key(s, 0, 1), 0.2);
+  const auto n3 = e.dsmc().store().size();
+  EXPECT_LT(n3, 600u);  // the open faces let particles out
+  EXPECT_GT(e.shift_region({1, 0, 0}), 0u);
+  const core::Box moved{{2, 1, 0}, {3, 2, 1}};
+  EXPECT_EQ(e.domain().region(), moved);
+  e.accumulate();
+  EXPECT_NEAR(mass_in(e.sampled(), moved, outside), static_cast<double>(e.dsmc().store().size()) * 0.5, 1e-9);
+  EXPECT_EQ(outside, 0.0);
+  e.advance(sim::particle_step_key(3, 0, 1), 0.2);
+  const std::string path = dir.path() + "/engine.h5";
+  {
+    io::H5File f = io::H5File::create(path, core::Comm::world());
+    e.save(f, "/e");
+    f.commit();
+  }
+  sim::ParticleEngine back(dec, timers, p, bc, 9, "patch");
+  back.restore(io::H5File::open(path, core::Comm::world()), "/e");  // the region as saved: moved
+  EXPECT_EQ(back.domain().region(), moved);
+  ASSERT_EQ(back.dsmc().store().size(), e.dsmc().store().size());
+  EXPECT_EQ(back.samples(), 1);
+  for (int s = 4; s < 6; ++s) {
+    e.advance(sim::particle_step_key(s, 0, 1), 0.2);
+    back.advance(sim::particle_step_key(s, 0, 1), 0.2);
+  }
+  const auto& a = e.dsmc().store();
+  const auto& b = back.dsmc().store();
+  ASSERT_EQ(a.size(), b.size());
+  std::map<std::uint64_t, std::size_t> at;
+  for (std::size_t i = 0; i < b.size(); ++i) at[b.id()[i]] = i;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t k = at.at(a.id()[i]);
+    for (int d = 0; d < 3; ++d) {
+      ASSERT_EQ(a.x(d)[i], b.x(d)[k]);
+      ASSERT_EQ(a.v(d)[i], b.v(d)[k]);
+    }
   }
 }
