@@ -10,7 +10,8 @@
 // energy the gas lost to round-off); sampling onto the hydro cells fills the
 // region's cells only; a shift by a
 // hydro cell removes exactly the particles of the cells it leaves, keeps the
-// collision state of the cells it keeps, and runs on bitwise on any rank count.
+// collision state of the cells it keeps, and runs on bitwise on any rank count;
+// idsmc on a region of whole rank blocks (one of them empty) runs bitwise too.
 //
 // Grid 8 x 4 x 2 hydro cells of size 1, periodic x and y, specular walls in z;
 // 2 particle cells per hydro cell along x; region x in [1, 6), all of y and z:
@@ -345,4 +346,50 @@ TEST(ParticleRegion, GridFreeModelsNeedWholeBlocks) {
   const ParticleDomain aligned(dec, {1, 1, 1}, core::Box{{0, 0, 0}, {8 - w, 4, 2}});
   EXPECT_NO_THROW(model.check_geometry(aligned, {false, true, false}));
   EXPECT_EQ(aligned.empty(), dec.rank() == size - 1);
+}
+
+namespace {
+
+// idsmc (n = 10, D = 0.5, χ = 1, N_ef = 1) in the region [0, 8 − 8/P) × all y
+// × all z ([0, 4) for P = 1) of the grid split in P blocks along x, or on
+// MPI_COMM_SELF with the same region; 8 steps; every particle on rank 0.
+std::vector<Particle> run_idsmc(MPI_Comm comm, int P, int& empty) {
+  const core::Comm c(comm);
+  const core::Decomposition dec(kHydro, c, {true, true, false}, {c.size(), 1, 1});
+  const int nx = P == 1 ? 4 : 8 - 8 / P;  // whole blocks of 8/P cells, the last one left out
+  const ParticleDomain domain(dec, {1, 1, 1}, core::Box{{0, 0, 0}, {nx, 4, 2}});
+  DsmcParams p;
+  p.diameter = 0.5;
+  const core::Rng rng(5);
+  auto model = std::make_unique<IsotropicDsmc>(p, domain.local_cells());
+  model->check_geometry(domain, {false, true, false});
+  Dsmc dsmc(domain, grid_faces(), p, std::move(model), rng);
+  const auto n = static_cast<std::uint64_t>(10.0 * domain.region_cells().volume());
+  const auto r = static_cast<std::uint64_t>(dec.rank()), R = static_cast<std::uint64_t>(dec.size());
+  GasInit g;
+  g.num_particles = n;
+  init_gas(dsmc.store(), domain.region_cells(), g, p.mass, rng, n * r / R, n * (r + 1) / R);
+  dsmc.sort();
+  std::uint64_t collisions = 0;
+  for (int s = 0; s < 8; ++s) collisions += dsmc.step(0.1).collisions;
+  EXPECT_GT(c.sum(static_cast<std::int64_t>(collisions)), 1000);
+  empty = static_cast<int>(c.sum(std::int64_t{domain.empty() ? 1 : 0}));
+  return gather(dsmc.store(), comm);
+}
+
+}  // namespace
+
+// The pair search on a region of whole blocks (ghosts between the non-empty
+// ranks, none to the empty one) gives the one-rank states bitwise.
+TEST(ParticleRegion, GridFreeRegionBitwiseOnAnyRankCount) {
+  const int size = world_size();
+  int empty_self = 0, empty = 0;
+  Outcome serial, dist;
+  if (world_rank() == 0) serial.particles = run_idsmc(MPI_COMM_SELF, size, empty_self);
+  dist.particles = run_idsmc(MPI_COMM_WORLD, size, empty);
+  if (world_rank() != 0) return;
+  expect_same(dist, serial);
+  EXPECT_EQ(empty, size > 1 ? 1 : 0);
+  std::printf("[region mpi] idsmc on %d rank(s): %zu particles, %d empty block(s), hash %016llx\n", size,
+              dist.particles.size(), empty, static_cast<unsigned long long>(hash(dist.particles)));
 }
