@@ -257,9 +257,9 @@ void NtcHardSphere::save(io::H5File& file, const std::string& group, const Parti
   std::vector<std::int64_t> ids(n);
   for (std::size_t c = 0; c < n; ++c) ids[c] = static_cast<std::int64_t>(domain.global_cell_id(c));
   file.write_gathered(group + "/cell_id", ids);
-  file.write_gathered(group + "/vr_max", std::vector<double>(vr_max_.begin(), vr_max_.begin() + static_cast<std::ptrdiff_t>(n)));
-  file.write_gathered(group + "/remainder",
-                      std::vector<double>(remainder_.begin(), remainder_.begin() + static_cast<std::ptrdiff_t>(n)));
+  const auto end = static_cast<std::ptrdiff_t>(n);
+  file.write_gathered(group + "/vr_max", std::vector<double>(vr_max_.begin(), vr_max_.begin() + end));
+  file.write_gathered(group + "/remainder", std::vector<double>(remainder_.begin(), remainder_.begin() + end));
 }
 
 void NtcHardSphere::remap_cells(const core::Grid& cells, const std::vector<std::int64_t>& from) {

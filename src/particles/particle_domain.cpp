@@ -133,7 +133,8 @@ DomainBoundaries ParticleDomain::region_boundaries(const DomainBoundaries& bc) c
     const bool spans = region_box_.lo[u] == 0 && region_box_.n[u] == global_.cells(d);
     if (spans) continue;
     for (std::size_t side = 0; side < 2; ++side) {
-      const bool on_grid_face = side == 0 ? region_box_.lo[u] == 0 : region_box_.lo[u] + region_box_.n[u] == global_.cells(d);
+      const bool on_grid_face =
+          side == 0 ? region_box_.lo[u] == 0 : region_box_.lo[u] + region_box_.n[u] == global_.cells(d);
       if (!on_grid_face || bc.face[u][side].kind == BoundaryKind::kPeriodic) out.face[u][side] = FaceBoundary::open();
     }
   }

@@ -199,7 +199,8 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   const particles::ParticleDomain& dom = *dsmc_->domain();
   const bool has_region = file.has_attribute(group, "region");
   if (has_region || !dom.whole_grid()) {
-    const std::vector<std::int64_t> r = has_region ? file.read_attribute_ints(group, "region") : std::vector<std::int64_t>{};
+    const std::vector<std::int64_t> r =
+        has_region ? file.read_attribute_ints(group, "region") : std::vector<std::int64_t>{};
     const core::Box& now = dom.region();
     if (r.size() != 6 || r[3] != now.n[0] || r[4] != now.n[1] || r[5] != now.n[2])
       throw Error(ErrorKind::kConfig, file.path(),
@@ -218,7 +219,8 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   const std::size_t N = id.size();
   for (const auto& v : a)
     if (v.size() != N) throw Error(ErrorKind::kIo, file.path(), "particle arrays of different lengths in " + g);
-  const auto r = static_cast<std::size_t>(dsmc_->domain()->rank()), P = static_cast<std::size_t>(dsmc_->domain()->size());
+  const auto r = static_cast<std::size_t>(dsmc_->domain()->rank());
+  const auto P = static_cast<std::size_t>(dsmc_->domain()->size());
   const std::size_t b = N * r / P, e = N * (r + 1) / P;
   particles::ParticleStore& s = dsmc_->store();
   s.resize(e - b);

@@ -105,10 +105,7 @@ Outcome run(MPI_Comm comm, std::array<int, 3> split, bool shift, bool whole_grid
   const DsmcParams p = gas_params();
   const core::Rng rng(77);
   Dsmc dsmc(domain, grid_faces(), p, std::make_unique<NtcHardSphere>(p, domain.local_cells()), rng);
-  if (whole_grid_faces) {
-    // What a region without its own faces would do: x stays periodic.
-    EXPECT_EQ(dsmc.boundaries().face[0][0].kind, BoundaryKind::kOpen);
-  }
+  EXPECT_EQ(dsmc.boundaries().face[0][0].kind, BoundaryKind::kOpen);  // the engine's region faces
   Outcome out;
   const auto n = static_cast<std::uint64_t>(kPerCell * static_cast<double>(domain.region_cells().num_cells()));
   const auto r = static_cast<std::uint64_t>(dec.rank()), P = static_cast<std::uint64_t>(dec.size());
@@ -132,7 +129,8 @@ Outcome run(MPI_Comm comm, std::array<int, 3> split, bool shift, bool whole_grid
     std::uint64_t removed = 0;
     if (whole_grid_faces) {
       // The stream on the region's box with periodic x faces (one rank only).
-      removed = stream(dsmc.store(), dsmc.global_cells(), broken, kDt, p.mass, rng, static_cast<std::uint32_t>(s)).removed;
+      const auto key = static_cast<std::uint32_t>(s);
+      removed = stream(dsmc.store(), dsmc.global_cells(), broken, kDt, p.mass, rng, key).removed;
     } else {
       removed = dsmc.stream(kDt).removed;
     }
@@ -233,7 +231,8 @@ TEST(ParticleRegion, DomainGeometry) {
   EXPECT_EQ(d.block(), (core::Box{{0, 0, 0}, {10, 4, 2}}));
   EXPECT_EQ(d.local_box(), d.region_box());
   EXPECT_EQ(d.global_cell_id(0), static_cast<std::uint64_t>(d.global_cells().cell_id(2, 0, 0)));
-  EXPECT_EQ(d.local_cell_of(static_cast<std::uint64_t>(d.global_cells().cell_id(3, 1, 0))), std::optional<std::size_t>(11));
+  EXPECT_EQ(d.local_cell_of(static_cast<std::uint64_t>(d.global_cells().cell_id(3, 1, 0))),
+            std::optional<std::size_t>(11));
   EXPECT_FALSE(d.local_cell_of(static_cast<std::uint64_t>(d.global_cells().cell_id(1, 0, 0))).has_value());
   const DomainBoundaries f = d.region_boundaries(grid_faces());
   EXPECT_EQ(f.face[0][0].kind, BoundaryKind::kOpen);      // inside the periodic x
