@@ -25,6 +25,7 @@ add_library(fluctus
   analysis/structure_factor.cpp
   analysis/dynamic_structure_factor.cpp
   analysis/hnc.cpp
+  analysis/multi_tau_correlator.cpp
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
