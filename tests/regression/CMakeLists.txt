@@ -70,3 +70,5 @@ foreach(kind Dense DenseGammaTimes08Fails Dilute DiluteGammaTimes08Fails)
   add_test(NAME test_idsmc_viscosity_${kind} COMMAND test_idsmc_viscosity --gtest_filter=IdsmcViscosity.${kind})
   set_tests_properties(test_idsmc_viscosity_${kind} PROPERTIES LABELS regression TIMEOUT 300)
 endforeach()
+# The multi-tau correlator on an exactly sampled Ornstein–Uhlenbeck process (C, MSD, ∫C, error bars; broken variants).
+fluctus_add_test(test_multi_tau_ou SOURCES test_multi_tau_ou.cpp LABELS regression)
