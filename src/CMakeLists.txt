@@ -54,6 +54,8 @@ add_library(fluctus
   sim/noise_probe.cpp
   sim/continuum.cpp
   sim/structure_factor_probe.cpp
+  sim/correlator_probe.cpp
+  sim/probe_support.cpp
   sim/particles.cpp
 )
 add_library(fluctus::fluctus ALIAS fluctus)

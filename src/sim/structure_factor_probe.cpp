@@ -4,15 +4,14 @@
 #include <cmath>
 #include <complex>
 #include <limits>
-#include <sstream>
 
 #include "fluctus/analysis/discrete_theory.hpp"
 #include "fluctus/analysis/landau_placzek.hpp"
 #include "fluctus/analysis/staggered_theory.hpp"
 #include "fluctus/core/error.hpp"
 #include "fluctus/io/h5_file.hpp"
-#include "fluctus/io/output.hpp"
 #include "fluctus/sim/continuum.hpp"
+#include "probe_support.hpp"
 
 namespace fluctus::sim {
 
@@ -31,24 +30,10 @@ int index_in(const char* const (&set)[5], const std::string& name) {
   return -1;
 }
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
-  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
-}
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string part;
-  while (std::getline(in, part, ',')) out.push_back(trim(part));
-  if (!s.empty() && s.back() == ',') out.emplace_back();
-  return out;
-}
-
 std::vector<analysis::VariablePair> parse_pairs(const core::Config& c, const std::string& key) {
   std::vector<analysis::VariablePair> out;
   for (const std::string& s : c.get_strings(key)) {
-    const auto parts = split(s);
+    const auto parts = detail::split_list(s);
     if (parts.size() != 2 || parts[0].empty() || parts[1].empty())
       c.fail(key, "\"" + s + "\" is not a pair \"a,b\" of variable names (e.g. \"rho,T\")");
     out.push_back({parts[0], parts[1]});
@@ -60,7 +45,7 @@ std::vector<analysis::VariablePair> parse_pairs(const core::Config& c, const std
 std::vector<std::array<int, 3>> parse_modes(const core::Config& c, const std::string& key) {
   std::vector<std::array<int, 3>> out;
   for (const std::string& s : c.get_strings(key)) {
-    const auto parts = split(s);
+    const auto parts = detail::split_list(s);
     std::array<int, 3> m{};
     bool ok = parts.size() == 3;
     for (std::size_t d = 0; ok && d < 3; ++d) {
@@ -500,14 +485,7 @@ void StructureFactorProbe::write_theory(io::H5File& file) {
 std::vector<std::string> StructureFactorProbe::write_files(std::int64_t step, double time) {
   if (static_->snapshots() == 0) return {};
   io::H5File file = io::H5File::create(path_, dec_->comm());
-  io::RunInfo info;
-  info.deck = config_->resolved_toml();
-  info.deck_source = config_->source_name();
-  info.ranks = dec_->size();
-  info.seed = static_cast<std::uint32_t>(config_->get_int("run.seed"));
-  info.units = *units_;
-  info.file_prefix = config_->get_string("run.name");
-  io::write_run_attributes(file, info);
+  detail::write_run_attributes(file, *config_, *dec_, *units_);
   const std::string g = "/structure_factor";
   static_->write(file, g);
   file.write_attribute(g, "step", step);

@@ -23,3 +23,4 @@ fluctus_add_test(test_sim_particles SOURCES sim/test_particles_component.cpp LAB
 fluctus_add_test(test_particles_grid_free SOURCES particles/test_grid_free_collisions.cpp LABELS unit)
 fluctus_add_test(test_analysis_hnc SOURCES analysis/test_hnc.cpp LABELS unit)
 fluctus_add_test(test_analysis_multi_tau_correlator SOURCES analysis/test_multi_tau_correlator.cpp LABELS unit)
+fluctus_add_test(test_sim_correlator_probe SOURCES sim/test_correlator_probe.cpp LABELS unit)
