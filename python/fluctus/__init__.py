@@ -38,6 +38,7 @@ from .structure_factor import (
     read_dynamic_structure_factor,
     read_structure_factor,
 )
+from .vacf import BeadTheory, Correlation, read_correlator, series_names
 
 __version__ = "0.1.0"
 
@@ -59,6 +60,13 @@ def plot_series(*args, **kwargs):
     return _plot_series(*args, **kwargs)
 
 
+def plot_vacf(*args, **kwargs):
+    """Plots C(t)/C(0) with the bead theories; see :func:`fluctus.vacf.plot_vacf`."""
+    from .vacf import plot_vacf as _plot
+
+    return _plot(*args, **kwargs)
+
+
 __all__ = [
     "CHECKPOINT_FORMAT",
     "SOFTWARE",
@@ -76,6 +84,11 @@ __all__ = [
     "read_dynamic_structure_factor",
     "StructureFactorData",
     "DynamicStructureFactorData",
+    "BeadTheory",
+    "Correlation",
+    "plot_vacf",
+    "read_correlator",
+    "series_names",
     "read_attributes",
     "read_deck",
     "read_field",
