@@ -56,6 +56,8 @@ add_library(fluctus
   sim/structure_factor_probe.cpp
   sim/correlator_probe.cpp
   sim/probe_support.cpp
+  sim/particles_deck.cpp
+  sim/particle_engine.cpp
   sim/particles.cpp
 )
 add_library(fluctus::fluctus ALIAS fluctus)
