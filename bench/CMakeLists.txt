@@ -25,3 +25,7 @@ target_link_libraries(bench_dsmc PRIVATE fluctus::fluctus benchmark::benchmark f
 # Grid-free idsmc / shsd particle-steps per second at 10^5 particles: `bench/bench_idsmc --benchmark_min_time=2`.
 add_executable(bench_idsmc bench_idsmc.cpp)
 target_link_libraries(bench_idsmc PRIVATE fluctus::fluctus benchmark::benchmark fluctus_warnings)
+
+# Samples per second of the multi-tau correlator against its maximum lag (constant): `bench/bench_multi_tau`.
+add_executable(bench_multi_tau bench_multi_tau.cpp)
+target_link_libraries(bench_multi_tau PRIVATE fluctus::fluctus benchmark::benchmark fluctus_warnings)
