@@ -230,25 +230,19 @@ TEST(MultiTauCorrelator, RejectsBadParameters) {
       EXPECT_EQ(e.kind(), ErrorKind::kConfig) << e.what();
     }
   };
-  MultiTauParams p = small_params();
-  p.points = 9;  // not a multiple of average
-  expect_config(p);
-  p = small_params();
-  p.average = 1;
-  expect_config(p);
-  p = small_params();
-  p.max_lag = 0;
-  expect_config(p);
-  p = small_params();
-  p.block_length = 100;  // not a multiple of 8
-  expect_config(p);
-  p = small_params();
-  p.block_length = 104;  // below 2 × 56
-  expect_config(p);
-  p = small_params();
-  p.sample_interval = 0;
-  expect_config(p);
-  p = small_params();
-  p.components = 0;
-  expect_config(p);
+  using Edit = void (*)(MultiTauParams&);
+  const Edit edits[] = {
+      [](MultiTauParams& p) { p.points = 9; },           // not a multiple of average
+      [](MultiTauParams& p) { p.average = 1; },
+      [](MultiTauParams& p) { p.max_lag = 0; },
+      [](MultiTauParams& p) { p.block_length = 100; },   // not a multiple of 8
+      [](MultiTauParams& p) { p.block_length = 104; },   // below 2 × 56
+      [](MultiTauParams& p) { p.sample_interval = 0; },
+      [](MultiTauParams& p) { p.components = 0; },
+  };
+  for (Edit edit : edits) {
+    MultiTauParams p = small_params();
+    edit(p);
+    expect_config(p);
+  }
 }
