@@ -20,6 +20,8 @@
 // - Broken variants fail: block averages scaled by 0.98 (a wrong block
 //   average), and Euler–Maruyama noise √(2Δt/τ) for the exact √(1 − a²)
 //   (a stationary variance 5% high).
+// - A correlator saved to a file and restored mid-run (mid-block, mid-average
+//   on every level) ends bitwise equal to the uninterrupted one.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -29,7 +31,9 @@
 
 #include "fluctus/analysis/multi_tau_correlator.hpp"
 #include "fluctus/core/rng.hpp"
+#include "fluctus/io/h5_file.hpp"
 #include "support/ou_series.hpp"
+#include "support/temp_dir.hpp"
 
 using fluctus::analysis::MultiTauCorrelator;
 using fluctus::analysis::MultiTauParams;
@@ -84,15 +88,36 @@ void print(const char* what, const Worst& w) {
 }  // namespace
 
 TEST(MultiTauOu, ExactCorrelationMsdAndIntegralWithinFourSigma) {
-  MultiTauCorrelator mt(params()), broken(params(0.98));
+  MultiTauCorrelator mt(params()), broken(params(0.98)), resumed(params());
   double naive_s2 = 0, naive_s4 = 0;  // Σ v², Σ v⁴ over components and samples (lag 0)
   OuSeries ou(Rng(2024), kD, kSigma, kA);
-  ou.generate(kN, [&](const double* v) {
-    const std::span<const double> s(v, kD);
-    mt.add(s);
-    broken.add(s);
-    for (int c = 0; c < kD; ++c) naive_s2 += v[c] * v[c], naive_s4 += v[c] * v[c] * v[c] * v[c];
-  });
+  auto feed = [&](std::int64_t n) {
+    ou.generate(n, [&](const double* v) {
+      const std::span<const double> s(v, kD);
+      mt.add(s);
+      broken.add(s);
+      resumed.add(s);
+      for (int c = 0; c < kD; ++c) naive_s2 += v[c] * v[c], naive_s4 += v[c] * v[c] * v[c] * v[c];
+    });
+  };
+  const std::int64_t half = kN / 2 + 12345;  // mid-block, mid-average on every level
+  feed(half);
+  {
+    const fluctus::test::TempDir dir("multi_tau_ou");
+    const std::string path = dir.path() + "/state.h5";
+    auto f = fluctus::io::H5File::create(path, fluctus::core::Comm::world());
+    resumed.save(f, "/correlator");
+    f.commit();
+    resumed = MultiTauCorrelator(params());
+    resumed.restore(fluctus::io::H5File::open(path, fluctus::core::Comm::world()), "/correlator");
+  }
+  feed(kN - half);
+  for (std::int64_t k = 0; k < mt.num_lags(); ++k) {
+    ASSERT_EQ(resumed.correlation(k), mt.correlation(k));
+    ASSERT_EQ(resumed.correlation_error(k), mt.correlation_error(k));
+    ASSERT_EQ(resumed.msd(k), mt.msd(k));
+    ASSERT_EQ(resumed.integral_error(k), mt.integral_error(k));
+  }
   ASSERT_EQ(mt.blocks(), kBlocks);
   const Worst good = compare(mt);
   print("exact OU", good);
