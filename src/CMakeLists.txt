@@ -25,6 +25,7 @@ add_library(fluctus
   analysis/structure_factor.cpp
   analysis/dynamic_structure_factor.cpp
   analysis/hnc.cpp
+  analysis/multi_tau_correlator.cpp
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
@@ -56,6 +57,8 @@ add_library(fluctus
   sim/noise_probe.cpp
   sim/continuum.cpp
   sim/structure_factor_probe.cpp
+  sim/correlator_probe.cpp
+  sim/probe_support.cpp
   sim/particles_deck.cpp
   sim/particle_engine.cpp
   sim/particles.cpp
