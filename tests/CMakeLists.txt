@@ -46,6 +46,12 @@ add_test(NAME test_driver
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/test_driver.sh $<TARGET_FILE:fluctus_app>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/driver_work ${FLUCTUS_MPIEXEC})
 set_tests_properties(test_driver PROPERTIES LABELS "unit;mpi" TIMEOUT 300 PROCESSORS 2)
+# The driver where it used to hang, crash or lose data: one-rank failures,
+# a full disk, long paths, bad physics, restarts (1 and 2 ranks).
+add_test(NAME test_driver_reliability
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/test_reliability.sh $<TARGET_FILE:fluctus_app>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability_work ${FLUCTUS_MPIEXEC})
+set_tests_properties(test_driver_reliability PROPERTIES LABELS "mpi" TIMEOUT 600 PROCESSORS 2)
 
 # The Python post-processing package (python/) on a real run of the driver.
 find_package(Python3 COMPONENTS Interpreter)

@@ -117,29 +117,33 @@ int main(int argc, char** argv) {
   using namespace fluctus;
   core::MpiSession mpi(&argc, &argv);
   const core::Comm world = core::Comm::world();
+  int code = 0;
+  std::exception_ptr failure;
   try {
-    return run(parse(argc, argv), world);
+    code = run(parse(argc, argv), world);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  // Every rank ends here, having failed or not: one last agreement tells every
+  // rank whether any failed. An error thrown on every rank together (the
+  // library's agreement points, Comm::agree) is reported once, by rank 0, and
+  // every rank returns its exit code.
+  try {
+    world.settle(failure);
+    return code;
   } catch (const Error& e) {
-    // Deck errors and numerical faults are found identically (or reduced) on
-    // every rank: rank 0 reports, every rank returns.
-    if (e.kind() == ErrorKind::kConfig || e.kind() == ErrorKind::kNumerical) {
+    if (e.collective()) {
       if (world.is_root()) std::cerr << "fluctus: error: " << e.what() << '\n';
       return exit_code(e.kind());
     }
-    std::cerr << "fluctus: error" << (world.size() > 1 ? " on rank " + std::to_string(world.rank()) : "")
-              << ": " << e.what() << '\n';
+    // This rank failed and some other rank did not come to an agreement: it
+    // waits for this one in a collective call that will never complete.
+    std::cerr << "fluctus: error on rank " << world.rank() << ": " << e.what()
+              << " (the other ranks are stuck waiting for this one; stopping the job)\n";
 #if FLUCTUS_HAVE_MPI
-    // The one place a rank that failed alone stops the others, which would
-    // otherwise wait forever in their next collective call.
+    // The one place a rank that failed alone stops the others.
     if (world.size() > 1) MPI_Abort(MPI_COMM_WORLD, exit_code(e.kind()));
 #endif
     return exit_code(e.kind());
-  } catch (const std::exception& e) {
-    std::cerr << "fluctus: internal error" << (world.size() > 1 ? " on rank " + std::to_string(world.rank()) : "")
-              << ": " << e.what() << '\n';
-#if FLUCTUS_HAVE_MPI
-    if (world.size() > 1) MPI_Abort(MPI_COMM_WORLD, 1);
-#endif
-    return 1;
   }
 }

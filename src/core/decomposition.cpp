@@ -150,7 +150,8 @@ Decomposition::Decomposition(const Grid& grid, Comm comm, std::array<bool, 3> pe
   std::array<int, 3> rdims{dims_[2], dims_[1], dims_[0]};
   std::array<int, 3> rper{per[2], per[1], per[0]};
   MPI_Cart_create(comm.native(), 3, rdims.data(), rper.data(), 0, &cart_);
-  comm_ = Comm(cart_);
+  MPI_Comm_dup(cart_, &control_);
+  comm_ = Comm(cart_, control_);
   rank_ = comm_.rank();
   std::array<int, 3> rc{};
   MPI_Cart_coords(cart_, rank_, 3, rc.data());
@@ -171,6 +172,7 @@ Decomposition::~Decomposition() {
 #if FLUCTUS_HAVE_MPI
   int finalised = 0;
   MPI_Finalized(&finalised);
+  if (control_ != MPI_COMM_NULL && !finalised) MPI_Comm_free(&control_);
   if (cart_ != MPI_COMM_NULL && !finalised) MPI_Comm_free(&cart_);
 #endif
 }
@@ -192,7 +194,10 @@ FieldLayout Decomposition::layout(int ghost, Centering centering) const {
   L.centering = centering;
   for (int d = 0; d < 3; ++d) {
     L.ghost[d] = grid_.active(d) ? ghost : 0;
-    if (L.ghost[d] + centering.stagger[d] > box_.n[d] && neighbor_[d][0] >= 0)
+    // Decided alike on every rank (a walled direction's first rank has no low
+    // neighbour, but the others do): ghosts come from another block, or from
+    // the block itself across a periodic face.
+    if (L.ghost[d] + centering.stagger[d] > box_.n[d] && (dims_[d] > 1 || periodic_[d]))
       throw Error(ErrorKind::kConfig, "Decomposition",
                   std::string("ghost width ") + std::to_string(ghost) + " exceeds the " +
                       std::to_string(box_.n[d]) + " cells per rank along " + kAxis[d] +

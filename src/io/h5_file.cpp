@@ -208,7 +208,8 @@ H5File::H5File(H5File&& o) noexcept
       comm_(o.comm_),
       file_(std::exchange(o.file_, H5I_INVALID_HID)),
       writing_(std::exchange(o.writing_, false)),
-      committed_(std::exchange(o.committed_, false)) {}
+      committed_(std::exchange(o.committed_, false)),
+      broken_(std::exchange(o.broken_, false)) {}
 
 H5File& H5File::operator=(H5File&& o) noexcept {
   if (this != &o) {
@@ -218,6 +219,7 @@ H5File& H5File::operator=(H5File&& o) noexcept {
     file_ = std::exchange(o.file_, H5I_INVALID_HID);
     writing_ = std::exchange(o.writing_, false);
     committed_ = std::exchange(o.committed_, false);
+    broken_ = std::exchange(o.broken_, false);
   }
   return *this;
 }
@@ -225,6 +227,20 @@ H5File& H5File::operator=(H5File&& o) noexcept {
 H5File::~H5File() { close(); }
 
 void H5File::close() noexcept {
+  if (file_ >= 0 && broken_) {
+    // A write failed (a full disk): HDF5 still has to write its metadata when
+    // the file closes, and if that fails too, HDF5 1.10 frees the file but
+    // keeps its id and crashes on it at exit. Truncating the partial file,
+    // which is thrown away anyway, frees its space for those few blocks.
+    try {
+      if (comm_.is_root()) {
+        std::error_code ec;
+        std::filesystem::resize_file(partial_name(path_), 0, ec);
+      }
+      comm_.barrier();
+    } catch (...) {  // nothing useful can be done in a destructor
+    }
+  }
   if (file_ >= 0) H5Fclose(file_);
   file_ = H5I_INVALID_HID;
   if (writing_ && !committed_) {
@@ -246,6 +262,9 @@ void H5File::commit() {
     throw Error(ErrorKind::kIo, path_, "commit of a file that was not opened for writing");
   }
   const std::string part = partial_name(path_);
+  // The flush writes what HDF5 still holds: if that fails the file is broken
+  // (see close()); after it, H5Fclose has nothing left to write.
+  check_all(H5Fflush(file_, H5F_SCOPE_GLOBAL) >= 0, "cannot flush " + part);
   // H5Fclose is collective: after it every rank's data is in the file.
   const herr_t st = H5Fclose(file_);
   file_ = H5I_INVALID_HID;
@@ -270,6 +289,15 @@ void H5File::require_writable(const std::string& what) const {
 }
 
 void H5File::fail(const std::string& what) const { throw Error(ErrorKind::kIo, path_, what); }
+
+void H5File::check_all(bool ok, const std::string& what) {
+  // A write fails on the ranks that hit the full disk only (the MPI-IO
+  // aggregators): every rank must learn it, or the others would go on to the
+  // next collective call and wait there forever.
+  if (!comm_.any(!ok)) return;
+  broken_ = true;
+  fail(what + " (is the disk full, or a file-size limit reached?)");
+}
 
 // ----------------------------------------------------------------- objects --
 
@@ -394,8 +422,8 @@ void H5File::write_numeric_attribute(const std::string& object, const std::strin
   const Hid attr(H5Acreate2(obj.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
                  H5Aclose);
   if (!attr.valid()) fail("H5Acreate2 failed for attribute " + name + " on " + object);
-  if ((scalar || n > 0) && H5Awrite(attr.get(), mem_type, data) < 0)
-    fail("H5Awrite failed for attribute " + name + " on " + object);
+  check_all(!(scalar || n > 0) || H5Awrite(attr.get(), mem_type, data) >= 0,
+            "cannot write attribute " + name + " on " + object);
 }
 
 void H5File::write_string_attribute(const std::string& object, const std::string& name,
@@ -624,9 +652,9 @@ void H5File::write_field(const std::string& dataset, const core::Field& f, int c
   const FieldSelection sel = select_owned(*this, dataset, f, decomposition);
   const Hid dset = create_dataset(*this, dataset, H5T_IEEE_F64LE, sel.file_space.get());
   const Hid dxpl = transfer_plist(true);
-  if (H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, sel.mem_space.get(), sel.file_space.get(), dxpl.get(),
-               f.component(c)) < 0)
-    fail("H5Dwrite failed for dataset " + dataset);
+  const herr_t st = H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, sel.mem_space.get(), sel.file_space.get(), dxpl.get(),
+               f.component(c));
+  check_all(st >= 0, "cannot write dataset " + dataset);
 }
 
 void H5File::read_field(const std::string& dataset, core::Field& f, int c,
@@ -666,9 +694,9 @@ void H5File::write_vector_impl(const std::string& dataset, const std::vector<T>&
     H5Sselect_none(mspace.get());
   }
   const Hid dxpl = transfer_plist(true);
-  if (H5Dwrite(dset.get(), H5Types<T>::mem(), mspace.get(), fspace.get(), dxpl.get(),
-               root ? buffer_of(values) : static_cast<const void*>(&g_dummy)) < 0)
-    fail("H5Dwrite failed for dataset " + dataset);
+  const herr_t st = H5Dwrite(dset.get(), H5Types<T>::mem(), mspace.get(), fspace.get(), dxpl.get(),
+               root ? buffer_of(values) : static_cast<const void*>(&g_dummy));
+  check_all(st >= 0, "cannot write dataset " + dataset);
 }
 
 template <class T>
@@ -719,9 +747,9 @@ void H5File::write_gathered_impl(const std::string& dataset, const std::vector<T
     fail("H5Sselect_hyperslab failed for dataset " + dataset);
   }
   const Hid dxpl = transfer_plist(true);
-  if (H5Dwrite(dset.get(), H5Types<T>::mem(), mspace.get(), fspace.get(), dxpl.get(),
-               buffer_of(local)) < 0)
-    fail("H5Dwrite failed for dataset " + dataset);
+  const herr_t st = H5Dwrite(dset.get(), H5Types<T>::mem(), mspace.get(), fspace.get(), dxpl.get(),
+               buffer_of(local));
+  check_all(st >= 0, "cannot write dataset " + dataset);
 }
 
 std::vector<std::int64_t> H5File::gathered_counts(const std::string& dataset) const {
@@ -812,9 +840,9 @@ void H5File::append_series(const std::string& dataset, const std::vector<double>
     H5Sselect_none(mspace.get());
   }
   const Hid dxpl = transfer_plist(true);
-  if (H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), dxpl.get(),
-               root ? buffer_of(values) : static_cast<const void*>(&g_dummy)) < 0)
-    fail("H5Dwrite failed for dataset " + dataset);
+  const herr_t st = H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), dxpl.get(),
+               root ? buffer_of(values) : static_cast<const void*>(&g_dummy));
+  check_all(st >= 0, "cannot write dataset " + dataset);
 }
 
 }  // namespace fluctus::io

@@ -208,8 +208,11 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
     deck_.fail("units.mass_SI", "give all three of units.mass_SI, units.length_SI, units.temperature_SI, or none");
 
   const ComponentContext ctx{deck_, *decomposition_, rng_, units_, log_, timers_, &components_};
+  // A component may find a fault on some ranks only (its block, its memory):
+  // every rank learns it before the next component's collective calls.
   for (const std::string& section : deck_.sections())
-    if (const ComponentType* t = registry.find(section)) components_.push_back(t->make(ctx));
+    if (const ComponentType* t = registry.find(section))
+      decomposition_->comm().agree([&] { components_.push_back(t->make(ctx)); });
   if (components_.empty()) {
     std::string known;
     for (const auto& t : registry.types()) known += (known.empty() ? "" : ", ") + t.name;
@@ -253,27 +256,32 @@ std::string Simulation::fault_path() const {
 }
 
 void Simulation::step() {
-  for (const auto& c : components_) {
-    auto t = timers_.scope(c->name());
-    c->advance(step_, time_, params_.dt);
-  }
-  ++step_;
-  time_ = params_.dt * double(step_);  // not accumulated: the same time after a restart
-
-  // A fault on any rank stops every rank, with the first faulting rank's message.
-  std::optional<Fault> fault;
-  for (const auto& c : components_)
-    if (!fault) fault = c->check(step_);
-  const core::Comm comm = decomposition_->comm();
-  if (comm.any(fault.has_value())) {
-    const int first = static_cast<int>(comm.min(fault ? double(comm.rank()) : 1e300));
-    const std::string where = comm.broadcast(fault ? fault->where : std::string(), first);
-    const std::string what = comm.broadcast(fault ? fault->message : std::string(), first);
+  // A fault or an error on any rank stops every rank, with the first failing
+  // rank's message (Comm::agree).
+  const std::int64_t next = step_ + 1;
+  try {
+    decomposition_->comm().agree([&] {
+      for (const auto& c : components_) {
+        auto t = timers_.scope(c->name());
+        c->advance(step_, time_, params_.dt);
+      }
+      std::optional<Fault> fault;
+      for (const auto& c : components_)
+        if (!fault) fault = c->check(next);
+      if (fault) throw Error(ErrorKind::kNumerical, fault->where, fault->message);
+    });
+  } catch (const Error& e) {
+    step_ = next;  // on every rank alike, whichever failed where
+    time_ = params_.dt * double(step_);
+    if (e.kind() != ErrorKind::kNumerical || !e.collective()) throw;
     write_fault_file();
-    throw Error(ErrorKind::kNumerical, where,
-                what + " (the last good state is in the newest output and checkpoint; the bad state is in " +
-                    fault_path() + ")");
+    throw Error(ErrorKind::kNumerical, e.where(),
+                e.message() + " (the last good state is in the newest output and checkpoint; the bad state is in " +
+                    fault_path() + ")")
+        .as_collective();
   }
+  step_ = next;
+  time_ = params_.dt * double(step_);  // not accumulated: the same time after a restart
 }
 
 void Simulation::record_diagnostics() {
@@ -317,10 +325,12 @@ void Simulation::write_field_file(const std::string& path) {
 void Simulation::write_output() {
   auto t = timers_.scope("output");
   const std::string path = output_path(step_);
-  write_field_file(path);
-  files_.push_back(io::write_xdmf(path, decomposition_->comm()));
-  for (const auto& c : components_)
-    for (std::string& p : c->write_files(step_, time_)) files_.push_back(std::move(p));
+  decomposition_->comm().agree([&] {
+    write_field_file(path);
+    files_.push_back(io::write_xdmf(path, decomposition_->comm()));
+    for (const auto& c : components_)
+      for (std::string& p : c->write_files(step_, time_)) files_.push_back(std::move(p));
+  });
   last_output_ = step_;
 }
 
@@ -333,7 +343,8 @@ void Simulation::write_diagnostics() {
   auto t = timers_.scope("output");
   const std::string path =
       (std::filesystem::path(params_.output_dir) / (params_.name + "_diagnostics.h5")).string();
-  io::write_diagnostics_file(path, *series_, run_info(*this, units_), decomposition_->comm());
+  decomposition_->comm().agree(
+      [&] { io::write_diagnostics_file(path, *series_, run_info(*this, units_), decomposition_->comm()); });
   if (std::find(files_.begin(), files_.end(), path) == files_.end()) files_.push_back(path);
 }
 
@@ -345,57 +356,69 @@ void Simulation::write_checkpoint() {
   info.dt = params_.dt;
   info.seed = params_.seed;
   info.deck = deck_.resolved_toml();
-  io::CheckpointWriter writer(params_.output_dir, info, run_info(*this, units_), decomposition_->comm());
-  for (const auto& c : components_) c->save(writer.file(), writer.group(c->name()));
-  writer.write_series(*series_);
-  const std::string path = writer.commit();
-  io::CheckpointRotation(params_.output_dir, params_.keep_checkpoints, decomposition_->comm()).add(path);
+  std::string path;
+  decomposition_->comm().agree([&] {
+    io::CheckpointWriter writer(params_.output_dir, info, run_info(*this, units_), decomposition_->comm());
+    for (const auto& c : components_) c->save(writer.file(), writer.group(c->name()));
+    writer.write_series(*series_);
+    path = writer.commit();
+    io::CheckpointRotation(params_.output_dir, params_.keep_checkpoints, decomposition_->comm()).add(path);
+  });
   files_.push_back(path);
   last_checkpoint_ = step_;
 }
 
 void Simulation::restart(const std::string& path) {
   auto t = timers_.scope("checkpoint");
-  if (!std::filesystem::exists(path))
-    throw Error(ErrorKind::kConfig, path, "cannot restart: no such checkpoint file");
-  io::CheckpointReader reader = io::open_checkpoint(path, decomposition_->comm());
-  const io::CheckpointInfo& info = reader.info();
-  // The numbers must continue the same stream on the same grid; only the run
-  // length, output and log settings may change.
-  if (info.seed != params_.seed)
-    throw Error(ErrorKind::kConfig, path,
-                "cannot restart: the checkpoint was written with run.seed = " + std::to_string(info.seed) +
-                    ", the deck has " + std::to_string(params_.seed));
-  if (info.dt != params_.dt)
-    throw Error(ErrorKind::kConfig, path, "cannot restart: the checkpoint was written with another run.dt");
-  core::Config saved = core::Config::from_string(info.deck, path + " (stored deck)");
-  saved.validate(schema_for(saved, registry_));
-  if (saved.get_int3("grid.cells") != deck_.get_int3("grid.cells") ||
-      saved.get_double3("grid.length") != deck_.get_double3("grid.length") ||
-      saved.get_double3("grid.origin") != deck_.get_double3("grid.origin"))
-    throw Error(ErrorKind::kConfig, path, "cannot restart: grid.cells, grid.length or grid.origin differ from the checkpoint's");
-  if (info.step > params_.steps)
-    throw Error(ErrorKind::kConfig, path,
-                "cannot restart: the checkpoint is at step " + std::to_string(info.step) +
-                    ", beyond run.steps = " + std::to_string(params_.steps));
-  for (const auto& c : components_) {
-    if (!reader.has(c->name()))
-      throw Error(ErrorKind::kConfig, path, "cannot restart: the checkpoint has no state for [" + c->name() + "]");
-    c->restore(reader.file(), reader.group(c->name()));
-  }
-  *series_ = reader.read_series();
-  series_->truncate_after(info.step);
-  step_ = info.step;
-  time_ = info.time;
-  last_output_ = last_checkpoint_ = step_;
+  // The checks and reads may fail on some ranks only (a component's own state).
+  decomposition_->comm().agree([&] {
+    if (!std::filesystem::exists(path))
+      throw Error(ErrorKind::kConfig, path, "cannot restart: no such checkpoint file");
+    io::CheckpointReader reader = io::open_checkpoint(path, decomposition_->comm());
+    const io::CheckpointInfo& info = reader.info();
+    // The numbers must continue the same stream on the same grid; only the run
+    // length, output and log settings may change.
+    if (info.seed != params_.seed)
+      throw Error(ErrorKind::kConfig, path,
+                  "cannot restart: the checkpoint was written with run.seed = " + std::to_string(info.seed) +
+                      ", the deck has " + std::to_string(params_.seed));
+    if (info.dt != params_.dt)
+      throw Error(ErrorKind::kConfig, path, "cannot restart: the checkpoint was written with another run.dt");
+    core::Config saved = core::Config::from_string(info.deck, path + " (stored deck)");
+    saved.validate(schema_for(saved, registry_));
+    if (saved.get_int3("grid.cells") != deck_.get_int3("grid.cells") ||
+        saved.get_double3("grid.length") != deck_.get_double3("grid.length") ||
+        saved.get_double3("grid.origin") != deck_.get_double3("grid.origin"))
+      throw Error(ErrorKind::kConfig, path, "cannot restart: grid.cells, grid.length or grid.origin differ from the checkpoint's");
+    if (info.step > params_.steps)
+      throw Error(ErrorKind::kConfig, path,
+                  "cannot restart: the checkpoint is at step " + std::to_string(info.step) +
+                      ", beyond run.steps = " + std::to_string(params_.steps));
+    for (const auto& c : components_) {
+      if (!reader.has(c->name()))
+        throw Error(ErrorKind::kConfig, path, "cannot restart: the checkpoint has no state for [" + c->name() + "]");
+      c->restore(reader.file(), reader.group(c->name()));
+    }
+    *series_ = reader.read_series();
+    series_->truncate_after(info.step);
+    step_ = info.step;
+    time_ = info.time;
+    last_output_ = last_checkpoint_ = step_;
+  });
   log_.info("restarted from " + path + " at step " + std::to_string(step_));
 }
 
 void Simulation::run() {
   const auto start = std::chrono::steady_clock::now();
   const core::Comm comm = decomposition_->comm();
-  if (comm.is_root()) std::filesystem::create_directories(params_.output_dir);
-  comm.barrier();
+  comm.agree([&] {
+    if (!comm.is_root()) return;
+    std::error_code ec;
+    std::filesystem::create_directories(params_.output_dir, ec);
+    if (ec || !std::filesystem::is_directory(params_.output_dir, ec))
+      deck_.fail("output.dir", "cannot create the directory \"" + params_.output_dir + "\"" +
+                                   (ec ? ": " + ec.message() : std::string()));
+  });
   log_.info("fluctus " + std::string(kVersion) + " (git " + kGitCommit + "), " + std::to_string(comm.size()) +
             " rank(s), process grid " + std::to_string(decomposition_->ranks()[0]) + " x " +
             std::to_string(decomposition_->ranks()[1]) + " x " + std::to_string(decomposition_->ranks()[2]));

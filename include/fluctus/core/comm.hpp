@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,10 @@ class Comm {
   [[nodiscard]] static Comm world();
 #if FLUCTUS_HAVE_MPI
   explicit Comm(MPI_Comm comm) : comm_(comm) {}
+  /// \brief A communicator with its control communicator: a duplicate of it
+  /// (same group, separate matching) that only agree() uses, so an agreement
+  /// can never be matched with a collective that another rank is blocked in.
+  Comm(MPI_Comm comm, MPI_Comm control) : comm_(comm), control_(control) {}
   [[nodiscard]] MPI_Comm native() const noexcept { return comm_; }
 #endif
 
@@ -44,16 +49,46 @@ class Comm {
   /// \brief Every rank's value, gathered on every rank (index = rank).
   [[nodiscard]] std::vector<double> all_gather(double x) const;
 
+  /// \brief Runs `f` on every rank and agrees on whether it threw anywhere.
+  ///
+  /// Collective. If `f` threw on any rank, every rank throws the same Error:
+  /// the one of the lowest rank that failed, marked Error::collective() (a
+  /// non-fluctus exception becomes kRuntime "internal error: ..."). A rank
+  /// that failed waits at most error_timeout() seconds for the others to
+  /// arrive (they may be blocked elsewhere, waiting for it); past that it
+  /// throws its own error, not collective, and the driver stops the job. Put
+  /// agreement points where every rank runs the same code, between pieces
+  /// that may fail on some ranks only.
+  template <class F>
+  void agree(F&& f) const {
+    std::exception_ptr e;
+    try {
+      f();
+    } catch (...) {
+      e = std::current_exception();
+    }
+    settle(e);
+  }
+  /// \brief The agreement of agree() for an error already caught (null: none
+  /// on this rank). Returns only if no rank failed.
+  void settle(std::exception_ptr error) const;
+
  private:
 #if FLUCTUS_HAVE_MPI
   MPI_Comm comm_ = MPI_COMM_NULL;
+  MPI_Comm control_ = MPI_COMM_NULL;
 #else
   Comm() = default;
 #endif
 };
 
+/// \brief Seconds a rank that failed waits in Comm::agree for the others:
+/// the environment variable FLUCTUS_ERROR_TIMEOUT, 60 if unset or invalid.
+[[nodiscard]] double error_timeout();
+
 /// \brief Initialises MPI if nobody has, and finalises it on destruction if it
-/// did. One per program, in main().
+/// did. One per program, in main(). It also makes the control communicator
+/// of Comm::world() (see Comm::agree).
 class MpiSession {
  public:
   MpiSession(int* argc, char*** argv);

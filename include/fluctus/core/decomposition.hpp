@@ -77,6 +77,7 @@ class Decomposition {
   mutable std::vector<double> send_, recv_;
 #if FLUCTUS_HAVE_MPI
   MPI_Comm cart_ = MPI_COMM_NULL;
+  MPI_Comm control_ = MPI_COMM_NULL;  // cart_'s duplicate for Comm::agree
 #endif
 };
 

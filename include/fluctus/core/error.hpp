@@ -33,11 +33,22 @@ class Error : public std::runtime_error {
   [[nodiscard]] const std::string& where() const noexcept { return where_; }
   /// \brief The message without the `where:` prefix.
   [[nodiscard]] const std::string& message() const noexcept { return message_; }
+  /// \brief True for an error every rank of the run threw together (made by
+  /// core::Comm::agree); the driver then reports it once and every rank exits
+  /// cleanly. False for an error that may be this rank's alone.
+  [[nodiscard]] bool collective() const noexcept { return collective_; }
+  /// \brief This error, marked as thrown on every rank.
+  [[nodiscard]] Error as_collective() const {
+    Error e(*this);
+    e.collective_ = true;
+    return e;
+  }
 
  private:
   ErrorKind kind_;
   std::string where_;
   std::string message_;
+  bool collective_ = false;
 };
 
 /// \brief Exit code the driver returns for an error of this kind (0 is success).

@@ -148,6 +148,8 @@ class H5File {
   void close() noexcept;
   void require_writable(const std::string& what) const;
   [[noreturn]] void fail(const std::string& what) const;
+  /// Throws on every rank (and marks the file broken) if `ok` is false on any.
+  void check_all(bool ok, const std::string& what);
 
   template <class T>
   void write_vector_impl(const std::string& dataset, const std::vector<T>& values);
@@ -167,6 +169,7 @@ class H5File {
   hid_t file_ = H5I_INVALID_HID;
   bool writing_ = false;
   bool committed_ = false;
+  bool broken_ = false;  // a write failed (see close())
 };
 
 /// \brief The partial-file name used while `path` is being written (`path + ".part"`).
