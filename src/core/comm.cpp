@@ -149,6 +149,12 @@ MpiSession::MpiSession(int* argc, char*** argv) {
   int initialised = 0;
   MPI_Initialized(&initialised);
   if (!initialised) {
+    // fluctus never uses shared file pointers; Open MPI's ompio opens its
+    // shared-file-pointer components for every file all the same, and the
+    // "sm" and "lockedfile" ones overflow a buffer on long paths (a 217-byte
+    // directory, a 230-byte file name). "individual" makes no file at open.
+    // A user's own choice (the environment, or an MCA file) is kept.
+    setenv("OMPI_MCA_sharedfp", "individual", /*overwrite=*/0);
     check(MPI_Init(argc, argv), "MPI_Init");
     owns_ = true;
   }

@@ -219,7 +219,10 @@ void check_scalar(const KeySpec& spec, ValueType scalar, const toml::node& node,
       if (!std::isfinite(x)) {
         return report(path, "value " + format_number(x) + " is not a finite number" + expected);
       }
-      if (!in_range(spec, x)) report(path, "value " + format_number(x) + " out of range" + expected);
+      if (!in_range(spec, x)) return report(path, "value " + format_number(x) + " out of range" + expected);
+      if (std::abs(x) > kMaxNumberMagnitude && !spec.max)
+        report(path, "value " + format_number(x) + " out of range (every number key without bounds of its own " +
+                         "lies in [-1e12, 1e12])");
       return;
     }
     case ValueType::kString: {

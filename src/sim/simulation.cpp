@@ -31,7 +31,8 @@ void declare_core_keys(core::Schema& s) {
          .max = 4294967295.0, .units = "1",
          .doc = "key of every random number (Philox); the same seed gives the same run on any rank count"});
   s.add({.path = "run.name", .type = ValueType::kString, .default_value = std::string("fluctus"),
-         .units = "", .doc = "prefix of every output file name"});
+         .units = "",
+         .doc = "prefix of every output file name (at most 200 bytes, no '/' or control characters)"});
 
   s.section("grid", "the global Cartesian grid shared by all solvers");
   s.add({.path = "grid.cells", .type = ValueType::kInt3, .min = 1.0, .units = "1",
@@ -49,7 +50,9 @@ void declare_core_keys(core::Schema& s) {
 
   s.section("output", "where and how often fields, diagnostics and checkpoints are written");
   s.add({.path = "output.dir", .type = ValueType::kString, .default_value = std::string("out"),
-         .units = "", .doc = "output directory (created if missing), relative to the working directory"});
+         .units = "",
+         .doc = "output directory (created if missing), relative to the working directory (at most 3800 bytes, "
+                "255 per directory name, no control characters)"});
   s.add({.path = "output.every", .type = ValueType::kInt, .default_value = std::int64_t{0}, .min = 0.0,
          .units = "steps", .doc = "field output interval; 0 writes the final state only"});
   s.add({.path = "output.checkpoint_every", .type = ValueType::kInt, .default_value = std::int64_t{0},
@@ -155,6 +158,16 @@ std::string schema_markdown(const core::Schema& schema) {
 
 namespace {
 
+constexpr std::size_t kMaxRunName = 200;    // bytes; see read_run_params
+constexpr std::size_t kMaxOutputDir = 3800;  // bytes; PATH_MAX is 4096 with the file name
+
+bool has_control_character(const std::string& s) {
+  return std::any_of(s.begin(), s.end(), [](char ch) {
+    const auto u = static_cast<unsigned char>(ch);
+    return u < 0x20 || u == 0x7f;
+  });
+}
+
 RunParams read_run_params(const core::Config& c) {
   RunParams p;
   p.name = c.get_string("run.name");
@@ -170,6 +183,22 @@ RunParams read_run_params(const core::Config& c) {
   p.log_level = core::parse_log_level(c.get_string("log.level"));
   if (p.name.empty() || p.name.find('/') != std::string::npos)
     c.fail("run.name", "must be a non-empty file-name prefix without '/'");
+  // Every output name is run.name plus at most ~30 bytes ("_particles_<step>.h5.part"),
+  // and a file name has at most 255 bytes (NAME_MAX).
+  if (p.name.size() > kMaxRunName)
+    c.fail("run.name", "is " + std::to_string(p.name.size()) + " bytes long; at most " +
+                           std::to_string(kMaxRunName) + " (output file names are limited to 255 bytes)");
+  if (has_control_character(p.name)) c.fail("run.name", "must not contain control characters (NUL, newline, ...)");
+  if (p.output_dir.empty()) c.fail("output.dir", "must not be empty (\".\" is the working directory)");
+  if (has_control_character(p.output_dir))
+    c.fail("output.dir", "must not contain control characters (NUL, newline, ...)");
+  if (p.output_dir.size() > kMaxOutputDir)
+    c.fail("output.dir", "is " + std::to_string(p.output_dir.size()) + " bytes long; at most " +
+                             std::to_string(kMaxOutputDir));
+  for (const auto& part : std::filesystem::path(p.output_dir))
+    if (part.native().size() > 255)
+      c.fail("output.dir", "has a " + std::to_string(part.native().size()) +
+                               "-byte directory name; a file or directory name has at most 255 bytes");
   if (p.steps > std::int64_t{std::numeric_limits<std::uint32_t>::max()})
     c.fail("run.steps", "at most 4294967295 steps (the step number keys the random numbers)");
   return p;
@@ -183,6 +212,11 @@ core::Config validated(core::Config deck, const Registry& registry) {
 core::Decomposition* make_decomposition(const core::Config& c, core::Comm comm) {
   const auto cells = c.get_int3("grid.cells");
   const core::Grid grid(cells, c.get_double3("grid.length"), c.get_double3("grid.origin"));
+  // Lengths within the schema's bounds can still make a cell volume that is
+  // not a normal double (1e-12 / 1e9 cubed): every density would be inf or 0.
+  if (!std::isnormal(grid.cell_volume()) || grid.cell_volume() < 1e-200 || grid.volume() > 1e200)
+    c.fail("grid.length", "gives a cell volume of " + std::to_string(grid.cell_volume()) +
+                              "; choose lengths and cell counts whose cells are between 1e-200 and 1e200 in volume");
   try {
     return new core::Decomposition(grid, comm, c.get_bool3("grid.periodic"), c.get_int3("grid.ranks"));
   } catch (const Error& e) {
@@ -225,6 +259,9 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
       if (auto s = c->suggested_dt()) dt = dt ? std::min(*dt, *s) : *s;
     if (!dt)
       deck_.fail("run.dt", "is 0, and no component chooses a time step (give run.dt, or continuum.cfl)");
+    if (!(std::isfinite(*dt) && *dt > 0))
+      deck_.fail("run.dt", "is 0, and the time step the components chose is " + std::to_string(*dt) +
+                               " (the deck's physical scales are out of range): give run.dt");
     params_.dt = *dt;
     log_.info("time step from the components: run.dt = " + std::to_string(params_.dt));
   }

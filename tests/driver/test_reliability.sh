@@ -95,5 +95,32 @@ rc=\$?; ls -la out > ../listing.txt; for f in out/*.h5; do h5dump -H \$f > /dev/
   done
 fi
 
+# --- Crashes -----------------------------------------------------------------
+# Long paths: Open MPI's shared-file-pointer components overflowed a buffer on
+# them inside H5Fcreate. A 300-byte output directory works on 1 and 2 ranks; a
+# 300-byte run.name (its file names exceed 255 bytes) is refused clearly.
+long_dir=$(printf 'd%.0s' {1..150})/$(printf 'e%.0s' {1..149})
+long_name=$(printf 'n%.0s' {1..300})
+for n in $ranks; do
+  rm -rf "${long_dir%%/*}"
+  expect 0 "" on "$n" "$fluctus" run good.toml --set "output.dir=\"$long_dir\"" --set run.steps=10
+  [[ -f $long_dir/probe_00000010.h5 && -f $long_dir/checkpoint_00000010.h5 ]] && pass || fail "no output under the long path on $n rank(s)"
+  expect 2 "run.name: is 300 bytes long; at most 200" on "$n" "$fluctus" run good.toml --set "run.name=\"$long_name\""
+done
+# Physical keys whose arithmetic overflowed (a segfault in the NTC collisions).
+dsmc="$src/examples/dsmc_equilibrium.toml"
+expect 2 "particles.diameter: value 1e+155 out of range" on 1 "$fluctus" check "$dsmc" --set particles.diameter=1e155
+expect 2 "grid.length[0]: value 1e+104 out of range" on 1 "$fluctus" check "$dsmc" --set 'grid.length=[1e104,1,1]'
+expect 2 "continuum.kappa: value 1e+308 out of range" on 1 "$fluctus" check "$src/examples/walls.toml" \
+  --set continuum.kappa=1e308 --set 'continuum.transport="constant"'
+expect 2 "grid.length: gives a cell volume of" on 1 "$fluctus" check "$dsmc" --set 'grid.length=[1e-100,1e-100,1e-100]'
+# At the bounds the run ends cleanly (exit 0, or 1 for a numerical fault).
+for edge in particles.diameter=1e12 particles.diameter=1e-12 'grid.length=[1e12,1e12,1e12]' particles.density=1e12 \
+            particles.temperature=1e-12 'particles.velocity=[1e12,0,0]'; do
+  on 1 "$fluctus" run "$dsmc" --set "$edge" --set run.steps=2 --set 'output.dir="edge"' >out.txt 2>err.txt
+  rc=$?
+  [[ $rc -le 1 ]] && ! grep -q "internal error" err.txt && pass || fail "$edge: exit $rc: $(head -c 500 err.txt)"
+done
+
 echo "$passes passed, $failures failed"
 [[ $failures -eq 0 ]]

@@ -30,6 +30,12 @@ enum class ValueType {
 using Value = std::variant<bool, std::int64_t, double, std::string, std::array<std::int64_t, 3>,
                            std::array<double, 3>, std::array<bool, 3>, std::vector<std::string>>;
 
+/// \brief The bound of every number key that declares none of its own: a
+/// value in reduced units (or SI for units.*) beyond ±1e12 is a typo, and
+/// keeping every input within it keeps the solvers' arithmetic (products of a
+/// few inputs: volumes, collision rates, particle counts) finite.
+inline constexpr double kMaxNumberMagnitude = 1e12;
+
 /// \brief Declaration of one allowed key: its dotted path, type, default (none =
 /// required), allowed range or choices, units and meaning (for the reference docs).
 struct KeySpec {
@@ -37,7 +43,7 @@ struct KeySpec {
   ValueType type = ValueType::kDouble;
   std::optional<Value> default_value{};  ///< absent: the key is required
   std::optional<double> min{};         ///< numbers and number arrays, element-wise
-  std::optional<double> max{};
+  std::optional<double> max{};         ///< unset: number keys are bounded by ±kMaxNumberMagnitude
   bool min_exclusive = false;          ///< value must be > min rather than >= min
   std::vector<std::string> choices{};  ///< strings: the allowed values (empty = any)
   std::string units{};                 ///< e.g. "length", "time", "1" for dimensionless
