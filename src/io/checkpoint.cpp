@@ -96,6 +96,7 @@ CheckpointWriter::CheckpointWriter(const std::string& dir, const CheckpointInfo&
   file_.write_attribute(kGroup, "seed", info_.seed);
   file_.write_attribute(kGroup, "ranks", static_cast<std::int64_t>(info_.ranks));
   file_.write_attribute(kGroup, "deck", info_.deck);
+  if (!info_.run_id.empty()) file_.write_attribute(kGroup, "runId", info_.run_id);
 }
 
 std::string CheckpointWriter::group(const std::string& component) {
@@ -167,18 +168,37 @@ CheckpointReader open_checkpoint(const std::string& path, core::Comm comm) {
   info.seed = static_cast<std::uint32_t>(f.read_attribute_int(kGroup, "seed"));
   info.ranks = static_cast<int>(f.read_attribute_int(kGroup, "ranks"));
   info.deck = f.read_attribute_string(kGroup, "deck");
+  if (f.has_attribute(kGroup, "runId")) info.run_id = f.read_attribute_string(kGroup, "runId");
   return CheckpointReader(std::move(f), std::move(info));
 }
 
 // ---------------------------------------------------------------- rotation --
 
-CheckpointRotation::CheckpointRotation(std::string dir, int keep, core::Comm comm)
+std::string checkpoint_run_id(const std::string& path) {
+  try {
+#if FLUCTUS_HAVE_MPI
+    const H5File f = H5File::open(path, core::Comm(MPI_COMM_SELF));
+#else
+    const H5File f = H5File::open(path, core::Comm::world());
+#endif
+    return f.has_attribute(kGroup, "runId") ? f.read_attribute_string(kGroup, "runId") : std::string();
+  } catch (const Error&) {
+    return {};
+  }
+}
+
+CheckpointRotation::CheckpointRotation(std::string dir, int keep, core::Comm comm, std::string run_id)
     : dir_(std::move(dir)), keep_(keep), comm_(comm) {
   if (keep_ < 1)
     throw Error(ErrorKind::kConfig, "CheckpointRotation",
                 "keep must be at least 1, not " + std::to_string(keep_));
-  // Checkpoints of an earlier run in the same directory count towards `keep`.
-  files_ = split_lines(comm_.broadcast(comm_.is_root() ? join(list_checkpoints(dir_)) : std::string()));
+  // Checkpoints of an earlier part of this run (before a restart) in the
+  // same directory count towards `keep`; another run's are not ours to delete.
+  std::vector<std::string> mine;
+  if (comm_.is_root())
+    for (std::string& f : list_checkpoints(dir_))
+      if (run_id.empty() || checkpoint_run_id(f) == run_id) mine.push_back(std::move(f));
+  files_ = split_lines(comm_.broadcast(comm_.is_root() ? join(mine) : std::string()));
 }
 
 void CheckpointRotation::add(const std::string& path) {
@@ -194,13 +214,19 @@ void CheckpointRotation::add(const std::string& path) {
     return checkpoint_step(a) < checkpoint_step(b);
   });
   std::string err;
-  while (static_cast<int>(files_.size()) > keep_) {
+  // The oldest first, never the one just written (a restarted run's later
+  // checkpoints of its first part sort after it and go once they are surplus).
+  for (auto it = files_.begin(); static_cast<int>(files_.size()) > keep_ && it != files_.end();) {
+    if (*it == path) {
+      ++it;
+      continue;
+    }
     if (comm_.is_root() && err.empty()) {
       std::error_code ec;
-      std::filesystem::remove(files_.front(), ec);
-      if (ec) err = "cannot delete old checkpoint " + files_.front() + ": " + ec.message();
+      std::filesystem::remove(*it, ec);
+      if (ec) err = "cannot delete old checkpoint " + *it + ": " + ec.message();
     }
-    files_.erase(files_.begin());
+    it = files_.erase(it);
   }
   err = comm_.broadcast(err);
   if (!err.empty()) throw Error(ErrorKind::kIo, dir_, err);

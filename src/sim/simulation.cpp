@@ -1,11 +1,13 @@
 #include "fluctus/sim/simulation.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "fluctus/core/error.hpp"
@@ -94,8 +96,21 @@ core::Schema full_schema(const Registry& registry) {
 
 namespace {
 
-std::string value_text(const core::Value& v) {
+/// A value as TOML-like text; `exact` writes numbers in their shortest form
+/// that reads back to the same double (for comparing decks).
+std::string value_text(const core::Value& v, bool exact = false) {
   std::ostringstream o;
+  auto number = [&](auto x) {
+    if constexpr (std::is_floating_point_v<decltype(x)>) {
+      if (exact) {
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof buf, x);
+        o << std::string_view(buf, static_cast<std::size_t>(r.ptr - buf));
+        return;
+      }
+    }
+    o << x;
+  };
   std::visit(
       [&](const auto& x) {
         using T = std::decay_t<decltype(x)>;
@@ -111,9 +126,15 @@ std::string value_text(const core::Value& v) {
           o << '[' << (x[0] ? "true" : "false") << ", " << (x[1] ? "true" : "false") << ", "
             << (x[2] ? "true" : "false") << ']';
         } else if constexpr (std::is_arithmetic_v<T>) {
-          o << x;
+          number(x);
         } else {
-          o << '[' << x[0] << ", " << x[1] << ", " << x[2] << ']';
+          o << '[';
+          number(x[0]);
+          o << ", ";
+          number(x[1]);
+          o << ", ";
+          number(x[2]);
+          o << ']';
         }
       },
       v);
@@ -393,17 +414,72 @@ void Simulation::write_checkpoint() {
   info.dt = params_.dt;
   info.seed = params_.seed;
   info.deck = deck_.resolved_toml();
+  info.run_id = run_id();
   std::string path;
   decomposition_->comm().agree([&] {
     io::CheckpointWriter writer(params_.output_dir, info, run_info(*this, units_), decomposition_->comm());
     for (const auto& c : components_) c->save(writer.file(), writer.group(c->name()));
     writer.write_series(*series_);
     path = writer.commit();
-    io::CheckpointRotation(params_.output_dir, params_.keep_checkpoints, decomposition_->comm()).add(path);
+    io::CheckpointRotation(params_.output_dir, params_.keep_checkpoints, decomposition_->comm(), info.run_id)
+        .add(path);
   });
   files_.push_back(path);
   last_checkpoint_ = step_;
 }
+
+namespace {
+
+/// Keys a restart may change: the run length and the output and log settings
+/// (run.dt is compared with the checkpoint's time step itself). docs/user-guide.md lists them.
+bool may_change_on_restart(const std::string& path) {
+  return path == "run.steps" || path == "run.name" || path == "run.dt" || path.rfind("output.", 0) == 0 ||
+         path.rfind("log.", 0) == 0;
+}
+
+/// Every other key of the deck, with its exact value: what fixes the physics of a run.
+std::map<std::string, std::string> physics_keys(const core::Config& c, const core::Schema& schema) {
+  std::map<std::string, std::string> out;
+  for (const KeySpec& k : schema.keys()) {
+    if (may_change_on_restart(k.path)) continue;
+    core::Value v;
+    switch (k.type) {
+      case ValueType::kBool: v = c.get_bool(k.path); break;
+      case ValueType::kInt: v = c.get_int(k.path); break;
+      case ValueType::kDouble: v = c.get_double(k.path); break;
+      case ValueType::kString: v = c.get_string(k.path); break;
+      case ValueType::kInt3: {
+        const auto a = c.get_int3(k.path);
+        v = std::array<std::int64_t, 3>{a[0], a[1], a[2]};
+        break;
+      }
+      case ValueType::kDouble3: v = c.get_double3(k.path); break;
+      case ValueType::kBool3: v = c.get_bool3(k.path); break;
+      case ValueType::kStringArray: v = c.get_strings(k.path); break;
+    }
+    out.emplace(k.path, value_text(v, true));
+  }
+  return out;
+}
+
+/// The run id: FNV-1a (64 bit) of the physics keys, as 16 hex digits.
+std::string run_id_of(const std::map<std::string, std::string>& keys) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const auto& [k, v] : keys)
+    for (const std::string* part : {&k, &v}) {
+      for (const char ch : *part) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
+      h = (h ^ 0xffu) * 1099511628211ull;  // a separator no key or value ends with
+    }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string section_of(const std::string& key) { return key.substr(0, key.find('.')); }
+
+}  // namespace
+
+std::string Simulation::run_id() const { return run_id_of(physics_keys(deck_, schema_for(deck_, registry_))); }
 
 void Simulation::restart(const std::string& path) {
   auto t = timers_.scope("checkpoint");
@@ -415,18 +491,36 @@ void Simulation::restart(const std::string& path) {
     const io::CheckpointInfo& info = reader.info();
     // The numbers must continue the same stream on the same grid; only the run
     // length, output and log settings may change.
+    core::Config saved = core::Config::from_string(info.deck, path + " (stored deck)");
+    saved.validate(schema_for(saved, registry_));
+    // Every key that fixes the physics must be as the checkpoint's run had it.
+    const auto then = physics_keys(saved, schema_for(saved, registry_));
+    const auto now = physics_keys(deck_, schema_for(deck_, registry_));
+    const std::string allowed = " (a restart may change only run.steps, run.name, output.* and log.*)";
+    for (const auto& [key, value] : then) {
+      const auto it = now.find(key);
+      if (it == now.end())
+        throw Error(ErrorKind::kConfig, path,
+                    "cannot restart: the checkpoint's run has a [" + section_of(key) + "] section, this deck has none" +
+                        allowed);
+      if (it->second != value)
+        throw Error(ErrorKind::kConfig, path,
+                    "cannot restart: " + key + " is " + value + " in the checkpoint's deck, " + it->second +
+                        " in this one" + allowed);
+    }
+    for (const auto& [key, value] : now)
+      if (then.find(key) == then.end())
+        throw Error(ErrorKind::kConfig, path,
+                    "cannot restart: this deck has a [" + section_of(key) + "] section, the checkpoint's run had none" +
+                        allowed);
     if (info.seed != params_.seed)
       throw Error(ErrorKind::kConfig, path,
                   "cannot restart: the checkpoint was written with run.seed = " + std::to_string(info.seed) +
                       ", the deck has " + std::to_string(params_.seed));
     if (info.dt != params_.dt)
-      throw Error(ErrorKind::kConfig, path, "cannot restart: the checkpoint was written with another run.dt");
-    core::Config saved = core::Config::from_string(info.deck, path + " (stored deck)");
-    saved.validate(schema_for(saved, registry_));
-    if (saved.get_int3("grid.cells") != deck_.get_int3("grid.cells") ||
-        saved.get_double3("grid.length") != deck_.get_double3("grid.length") ||
-        saved.get_double3("grid.origin") != deck_.get_double3("grid.origin"))
-      throw Error(ErrorKind::kConfig, path, "cannot restart: grid.cells, grid.length or grid.origin differ from the checkpoint's");
+      throw Error(ErrorKind::kConfig, path,
+                  "cannot restart: the checkpoint was written with run.dt = " + value_text(info.dt, true) +
+                      ", this run's is " + value_text(params_.dt, true));
     if (info.step > params_.steps)
       throw Error(ErrorKind::kConfig, path,
                   "cannot restart: the checkpoint is at step " + std::to_string(info.step) +
@@ -445,6 +539,33 @@ void Simulation::restart(const std::string& path) {
   log_.info("restarted from " + path + " at step " + std::to_string(step_));
 }
 
+void Simulation::remove_stale_partial_files() const {
+  // Partial files (H5File writes under `<name>.part` until complete) that a
+  // killed run left behind. This run's outputs all start with run.name; a
+  // checkpoint's partial file is this run's if it can be read and carries its
+  // run id. Another run's (or an unreadable one) may be in use: left, and said.
+  const std::string id = run_id();
+  std::vector<std::string> left;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(params_.output_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() < 5 || name.compare(name.size() - 5, 5, ".part") != 0 || !entry.is_regular_file(ec)) continue;
+    const bool ours = name.rfind(params_.name + "_", 0) == 0 ||
+                      (name.rfind("checkpoint_", 0) == 0 && io::checkpoint_run_id(entry.path().string()) == id);
+    std::error_code rm;
+    if (ours && std::filesystem::remove(entry.path(), rm))
+      log_.info("removed the partial file " + entry.path().string() + " of an earlier, interrupted run");
+    else
+      left.push_back(name);
+  }
+  if (!left.empty()) {
+    std::string list;
+    for (const auto& n : left) list += (list.empty() ? "" : ", ") + n;
+    log_.warn("partial files left in " + params_.output_dir + " (not known to be this run's: another run's, or " +
+              "unreadable; delete them if no run is writing there): " + list);
+  }
+}
+
 void Simulation::run() {
   const auto start = std::chrono::steady_clock::now();
   const core::Comm comm = decomposition_->comm();
@@ -455,6 +576,7 @@ void Simulation::run() {
     if (ec || !std::filesystem::is_directory(params_.output_dir, ec))
       deck_.fail("output.dir", "cannot create the directory \"" + params_.output_dir + "\"" +
                                    (ec ? ": " + ec.message() : std::string()));
+    remove_stale_partial_files();
   });
   log_.info("fluctus " + std::string(kVersion) + " (git " + kGitCommit + "), " + std::to_string(comm.size()) +
             " rank(s), process grid " + std::to_string(decomposition_->ranks()[0]) + " x " +

@@ -122,5 +122,83 @@ for edge in particles.diameter=1e12 particles.diameter=1e-12 'grid.length=[1e12,
   [[ $rc -le 1 ]] && ! grep -q "internal error" err.txt && pass || fail "$edge: exit $rc: $(head -c 500 err.txt)"
 done
 
+# --- Data loss ---------------------------------------------------------------
+# Checkpoint rotation: a second, shorter run in the same directory (another
+# seed) keeps its own checkpoints (the first run's later steps sorted as newer
+# and it deleted its own), leaves the first run's alone, and restarts.
+rm -rf rot
+expect 0 "" on 1 "$fluctus" run good.toml --set 'output.dir="rot"' --set run.steps=40 --set output.keep_checkpoints=2
+expect 0 "" on 1 "$fluctus" run good.toml --set 'output.dir="rot"' --set run.steps=20 --set run.seed=5 \
+  --set output.keep_checkpoints=2
+for s in 10 20 30 40; do [[ -f rot/checkpoint_000000$s.h5 ]] && pass || fail "rotation: checkpoint $s deleted: $(ls rot)"; done
+expect 0 "restarted from rot/checkpoint_00000020.h5" on 1 "$fluctus" run good.toml --set 'output.dir="rot"' \
+  --set run.steps=30 --set run.seed=5 --set 'log.level="info"' --restart rot/checkpoint_00000020.h5
+
+# A restart refuses a deck whose physics changed, naming the key; run.steps,
+# output.* and log.* may change.
+cat > dsmc.toml <<'TOML'
+[run]
+steps = 4
+seed = 3
+[grid]
+cells = [4, 4, 4]
+length = [4.0, 4.0, 4.0]
+[output]
+dir = "dsmc_out"
+checkpoint_every = 2
+keep_checkpoints = 5
+[log]
+level = "quiet"
+[particles]
+density = 0.1
+particles_per_cell = 10
+TOML
+cat > llns.toml <<'TOML'
+[run]
+steps = 4
+dt = 0.05
+[grid]
+cells = [8, 1, 1]
+length = [8.0, 10.0, 10.0]
+[output]
+dir = "llns_out"
+checkpoint_every = 2
+keep_checkpoints = 5
+[log]
+level = "quiet"
+[continuum]
+chi = 0.1
+eta = 1.0
+kappa = 1.0
+TOML
+expect 0 "" on 1 "$fluctus" run dsmc.toml
+expect 0 "" on 1 "$fluctus" run llns.toml
+for change in particles.particles_per_cell=20 'particles.refinement=[2,2,2]' 'particles.collision_model="none"' \
+              particles.seed=9 particles.diameter=0.5 run.seed=4; do
+  expect 2 "cannot restart: ${change%%=*} is" on 1 "$fluctus" run dsmc.toml --set "$change" \
+    --restart dsmc_out/checkpoint_00000002.h5
+done
+expect 2 "cannot restart: continuum.boundary_x_hi is \"periodic\" in the checkpoint's deck" on 1 "$fluctus" run llns.toml --set 'grid.periodic=[false,true,true]' \
+  --set 'continuum.boundary_x_lo="slip_adiabatic"' --set 'continuum.boundary_x_hi="slip_adiabatic"' \
+  --restart llns_out/checkpoint_00000002.h5
+for change in 'continuum.scheme="staggered"' continuum.concentration=true continuum.noise=false \
+              'continuum.transport="constant"' 'grid.cells=[16,1,1]'; do
+  expect 2 "cannot restart: ${change%%=*} is" on 1 "$fluctus" run llns.toml --set "$change" \
+    --restart llns_out/checkpoint_00000002.h5
+done
+expect 2 "cannot restart: this deck has a [noise_probe] section" on 1 "$fluctus" run llns.toml \
+  --set noise_probe.passes=1 --restart llns_out/checkpoint_00000002.h5
+expect 0 "" on 1 "$fluctus" run llns.toml --set run.steps=6 --set output.every=3 --set 'log.level="info"' \
+  --set 'output.dir="llns_out2"' --restart llns_out/checkpoint_00000002.h5
+
+# A killed run's partial files: this run's are removed on start, another's are
+# left and named.
+mkdir -p parts && echo x > parts/probe_00000010.h5.part && echo x > parts/checkpoint_00000010.h5.part &&
+  echo x > parts/other_00000010.h5.part
+expect 0 "partial files left in parts" on 1 "$fluctus" run good.toml --set 'output.dir="parts"' --set run.steps=5
+[[ ! -e parts/probe_00000010.h5.part ]] && pass || fail "this run's stale .part file was kept"
+[[ -e parts/other_00000010.h5.part && -e parts/checkpoint_00000010.h5.part ]] && pass || fail "another run's .part file was removed"
+grep -q "checkpoint_00000010.h5.part" err.txt && pass || fail "the partial files left are not named: $(cat err.txt)"
+
 echo "$passes passed, $failures failed"
 [[ $failures -eq 0 ]]

@@ -35,6 +35,9 @@ struct CheckpointInfo {
   std::uint32_t seed = 0;  ///< the key of every random number
   int ranks = 0;           ///< ranks of the writing run (set by the writer from its communicator)
   std::string deck;        ///< resolved TOML deck of the run
+  /// Identity of the run (sim: a hash of the deck keys that change the
+  /// physics); empty if none. A rotation deletes only checkpoints of its run id.
+  std::string run_id;
 };
 
 /// \brief `<dir>/checkpoint_<step padded to 8 digits>.h5`.
@@ -99,14 +102,17 @@ class CheckpointReader {
 /// when it is read back on another one (H5File::read_gathered).
 [[nodiscard]] CheckpointReader open_checkpoint(const std::string& path, core::Comm comm);
 
-/// \brief Keeps the last `keep` checkpoints of a directory: add() records a
-/// new file and deletes the oldest (lowest step) beyond `keep`. Picks up the
-/// checkpoints already in the directory, so a restarted run keeps obeying the
-/// rule. Call from every rank; rank 0 lists and deletes.
+/// \brief Keeps the last `keep` checkpoints of a run in a directory: add()
+/// records a new file and deletes the oldest (lowest step) beyond `keep`,
+/// never the file just added. Picks up the checkpoints of the same run id
+/// already in the directory, so a restarted run keeps obeying the rule, and
+/// never deletes another run's (another run id, or none). With an empty
+/// `run_id` every checkpoint of the directory counts. Call from every rank;
+/// rank 0 lists and deletes.
 class CheckpointRotation {
  public:
   /// \throws Error(kConfig) if keep < 1.
-  CheckpointRotation(std::string dir, int keep, core::Comm comm = core::Comm::world());
+  CheckpointRotation(std::string dir, int keep, core::Comm comm = core::Comm::world(), std::string run_id = {});
   /// \brief Records `path` (a committed checkpoint) and prunes. Collective.
   void add(const std::string& path);
   /// \brief The checkpoints kept, by ascending step.
@@ -119,5 +125,9 @@ class CheckpointRotation {
   core::Comm comm_;
   std::vector<std::string> files_;
 };
+
+/// \brief The run id of a checkpoint file (empty if it has none or cannot be
+/// read). Not collective: this rank opens the file alone.
+[[nodiscard]] std::string checkpoint_run_id(const std::string& path);
 
 }  // namespace fluctus::io

@@ -63,7 +63,8 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   /// \brief Continues from a checkpoint written by a run of the same deck
-  /// (run.steps may differ). Collective.
+  /// (run.steps, run.name, output.* and log.* may differ). Collective.
+  /// \throws Error (kConfig) naming the first other key that differs.
   void restart(const std::string& checkpoint_path);
   /// \brief Steps until run.steps, with output, checkpoints and progress; prints
   /// the timing table at the end. \throws Error (kNumerical) if a component
@@ -91,12 +92,18 @@ class Simulation {
   [[nodiscard]] std::vector<std::pair<std::string, double>> observables() const;
   /// \brief Paths of the files written so far (rank 0's view), in order.
   [[nodiscard]] const std::vector<std::string>& files_written() const { return files_; }
+  /// \brief Identity of the run: a hash (16 hex digits) of every deck key a
+  /// restart may not change; stored in its checkpoints, which the rotation
+  /// deletes only for this id.
+  [[nodiscard]] std::string run_id() const;
   /// \brief Path of the field file for a step.
   [[nodiscard]] std::string output_path(std::int64_t step) const;
 
  private:
   void record_diagnostics();
   void write_fault_file();
+  /// Rank 0: removes this run's partial files left by a killed run.
+  void remove_stale_partial_files() const;
   /// Writes the fields of the current step to `path` (collective).
   void write_field_file(const std::string& path);
   [[nodiscard]] std::string fault_path() const;

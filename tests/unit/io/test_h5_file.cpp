@@ -732,3 +732,45 @@ TEST(Checkpoint, RotationKeepsTheLastK) {
   EXPECT_EQ(checkpoint_step("checkpoint_5x.h5"), -1);
   EXPECT_THROW(CheckpointRotation(dir.path(), 0, Comm::world()), Error);
 }
+
+TEST(Checkpoint, RotationDeletesOnlyItsOwnRunsCheckpoints) {
+  // A first run (id "a") left checkpoints 30 and 40; a second, shorter run
+  // (id "b") in the same directory writes 10 and 20: with keep = 2 it used to
+  // delete both of its own (30 and 40 sorted as newer).
+  TempDir dir;
+  auto write = [&](std::int64_t step, const std::string& id) {
+    CheckpointInfo info;
+    info.step = step;
+    info.run_id = id;
+    CheckpointWriter w(dir.path(), info, RunInfo{}, Comm::world());
+    return w.commit();
+  };
+  {
+    CheckpointRotation first(dir.path(), 2, Comm::world(), "a");
+    for (std::int64_t s : {10, 20, 30, 40}) first.add(write(s, "a"));
+  }
+  EXPECT_EQ(checkpoint_run_id(checkpoint_path(dir.path(), 40)), "a");
+  CheckpointRotation second(dir.path(), 2, Comm::world(), "b");
+  EXPECT_TRUE(second.files().empty());
+  for (std::int64_t s : {10, 20}) second.add(write(s, "b"));
+  for (std::int64_t s : {10, 20, 30, 40}) EXPECT_TRUE(fs::exists(checkpoint_path(dir.path(), s))) << s;
+  EXPECT_EQ(second.files(), (std::vector<std::string>{checkpoint_path(dir.path(), 10), checkpoint_path(dir.path(), 20)}));
+  // A restart of "a" from step 30 with keep = 1 never deletes the file it just
+  // wrote (35), though "a"'s step 40 sorts after it.
+  CheckpointRotation restarted(dir.path(), 1, Comm::world(), "a");
+  EXPECT_EQ(restarted.files().size(), 2u);
+  restarted.add(write(35, "a"));
+  EXPECT_TRUE(fs::exists(checkpoint_path(dir.path(), 35)));
+  EXPECT_FALSE(fs::exists(checkpoint_path(dir.path(), 30)));
+  EXPECT_FALSE(fs::exists(checkpoint_path(dir.path(), 40)));
+  EXPECT_TRUE(fs::exists(checkpoint_path(dir.path(), 10)));  // "b"'s
+  EXPECT_TRUE(fs::exists(checkpoint_path(dir.path(), 20)));
+  // A checkpoint without a run id (an older fluctus) belongs to no run.
+  std::ofstream(dir.file("checkpoint_00000005.h5")) << "not hdf5";
+  EXPECT_EQ(checkpoint_run_id(dir.file("checkpoint_00000005.h5")), "");
+  CheckpointRotation(dir.path(), 1, Comm::world(), "b").add(write(25, "b"));
+  EXPECT_TRUE(fs::exists(dir.file("checkpoint_00000005.h5")));
+  EXPECT_FALSE(fs::exists(checkpoint_path(dir.path(), 10)));
+  EXPECT_FALSE(fs::exists(checkpoint_path(dir.path(), 20)));
+  EXPECT_TRUE(fs::exists(checkpoint_path(dir.path(), 35)));  // "a"'s
+}
