@@ -10,6 +10,7 @@
 #include <climits>
 #include <cmath>
 #include <cstddef>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -601,11 +602,20 @@ Config& Config::operator=(const Config& other) {
 Config::~Config() = default;
 
 Config Config::from_file(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw Error(ErrorKind::kConfig, path, "not a regular file (a deck is a TOML text file)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::kConfig, path, "cannot open deck file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return from_string(text.str(), path);
+  // Read at most one byte past the limit: a deck is a few kB of text.
+  std::string text(kMaxDeckBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxDeckBytes)
+    throw Error(ErrorKind::kConfig, path,
+                "deck file larger than " + std::to_string(kMaxDeckBytes / (1024 * 1024)) + " MiB (a deck is a TOML text file)");
+  return from_string(text, path);
 }
 
 Config Config::from_string(std::string_view text, std::string source_name) {

@@ -1,10 +1,19 @@
 #include "fluctus/sim/simulation.hpp"
 
+#include <sys/statvfs.h>
+#include <unistd.h>
+#ifdef __linux__
+#include <linux/magic.h>
+#include <sys/vfs.h>
+#endif
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -225,6 +234,28 @@ RunParams read_run_params(const core::Config& c) {
   return p;
 }
 
+/// Why `dir` cannot be (made and) written, or "" if it can: the directory,
+/// or its nearest existing ancestor, must be a writable directory on a
+/// writable, ordinary file system. Writes nothing (`fluctus check` runs it).
+std::string output_dir_problem(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path q = fs::absolute(dir, ec);
+  if (ec) return "cannot resolve the path: " + ec.message();
+  while (!fs::exists(q, ec) && q.has_relative_path()) q = q.parent_path();
+  if (!fs::is_directory(q, ec)) return q.string() + " exists and is not a directory";
+  if (::access(q.c_str(), W_OK | X_OK) != 0) return "cannot write in " + q.string() + ": " + std::strerror(errno);
+  struct statvfs v {};
+  if (::statvfs(q.c_str(), &v) == 0 && (v.f_flag & ST_RDONLY) != 0)
+    return q.string() + " is on a read-only file system";
+#ifdef __linux__
+  struct statfs f {};
+  if (::statfs(q.c_str(), &f) == 0 && (f.f_type == PROC_SUPER_MAGIC || f.f_type == SYSFS_MAGIC))
+    return q.string() + " is in a kernel file system (/proc, /sys), not a place for files";
+#endif
+  return {};
+}
+
 core::Config validated(core::Config deck, const Registry& registry) {
   deck.validate(schema_for(deck, registry));
   return deck;
@@ -261,6 +292,12 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
   const double si[3] = {units_.mass_SI, units_.length_SI, units_.temperature_SI};
   if (!units_.has_si() && (si[0] > 0 || si[1] > 0 || si[2] > 0))
     deck_.fail("units.mass_SI", "give all three of units.mass_SI, units.length_SI, units.temperature_SI, or none");
+
+  decomposition_->comm().agree([&] {
+    if (!decomposition_->comm().is_root()) return;
+    if (const std::string why = output_dir_problem(params_.output_dir); !why.empty())
+      deck_.fail("output.dir", "\"" + params_.output_dir + "\" cannot hold the outputs: " + why);
+  });
 
   const ComponentContext ctx{deck_, *decomposition_, rng_, units_, log_, timers_, &components_};
   // A component may find a fault on some ranks only (its block, its memory):

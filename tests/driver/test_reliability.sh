@@ -70,7 +70,8 @@ fi
 # A fault found on one rank only (rank 0 makes the output directory): every
 # rank exits 2 with the key named, none is left waiting.
 for n in $ranks; do
-  expect 2 "output.dir: cannot create the directory" on "$n" "$fluctus" run good.toml --set 'output.dir="/proc/x"'
+  expect 2 "output.dir: \"/proc/x\" cannot hold the outputs" on "$n" "$fluctus" run good.toml --set 'output.dir="/proc/x"'
+  expect 2 "output.dir: \"/proc/x\" cannot hold the outputs" on "$n" "$fluctus" check good.toml --set 'output.dir="/proc/x"'
 done
 
 # Disk full during a checkpoint, on 1 and 2 ranks (a 64 KiB tmpfs in a private
@@ -94,6 +95,15 @@ rc=\$?; ls -la out > ../listing.txt; for f in out/*.h5; do h5dump -H \$f > /dev/
     done
   done
 fi
+
+# --- Bad input ----------------------------------------------------------------
+echo x > a_file
+expect 2 "output.dir: \"a_file/out\" cannot hold the outputs" on 1 "$fluctus" check good.toml --set 'output.dir="a_file/out"'
+expect 2 "output.dir: must not be empty" on 1 "$fluctus" check good.toml --set 'output.dir=""'
+expect 2 "run.name: must not contain control characters" on 1 "$fluctus" check good.toml --set 'run.name="x\u0000y"'
+expect 2 "/dev/zero: not a regular file" on 1 "$fluctus" check /dev/zero
+head -c 5000000 /dev/zero | tr '\0' '#' > huge.toml
+expect 2 "huge.toml: deck file larger than 4 MiB" on 1 "$fluctus" check huge.toml
 
 # --- Crashes -----------------------------------------------------------------
 # Long paths: Open MPI's shared-file-pointer components overflowed a buffer on

@@ -36,6 +36,9 @@ using Value = std::variant<bool, std::int64_t, double, std::string, std::array<s
 /// few inputs: volumes, collision rates, particle counts) finite.
 inline constexpr double kMaxNumberMagnitude = 1e12;
 
+/// \brief The largest deck file Config::from_file reads (bytes).
+inline constexpr std::size_t kMaxDeckBytes = 4 * 1024 * 1024;
+
 /// \brief Declaration of one allowed key: its dotted path, type, default (none =
 /// required), allowed range or choices, units and meaning (for the reference docs).
 struct KeySpec {
