@@ -48,6 +48,7 @@ add_library(fluctus
   particles/face_tally.cpp particles/face_source.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
+  structures/bead.cpp structures/piston.cpp structures/structure_set.cpp
   sim/registry.cpp
   sim/simulation.cpp
   sim/noise_probe.cpp

@@ -28,6 +28,71 @@ void DomainBoundaries::validate() const {
   }
 }
 
+bool face_event(const FaceBoundary& f, int dim, int side, double lo, double hi, double* x, double* v,
+                std::uint64_t pid, std::uint32_t step, std::uint32_t& hits, double mass, const core::Rng& rng,
+                StreamStats& stats, FaceTally* tally) {
+  const double wall = side == 0 ? lo : hi;
+  // Domain-face events: plane 0 or cells(dim) of the tally; the outward
+  // crossing has sign +1 on the high face, −1 on the low one.
+  const double out_sign = side == 1 ? 1.0 : -1.0;
+  const int plane = tally != nullptr && side == 1 ? tally->grid().cells(dim) : 0;
+  x[dim] = wall;
+  switch (f.kind) {
+    case BoundaryKind::kPeriodic:
+      // A periodic seam is plane 0 of the tally.
+      if (tally != nullptr) tally->record_crossing(dim, 0, x, v, out_sign);
+      x[dim] = side == 0 ? hi : lo;
+      ++stats.wraps;
+      break;
+    case BoundaryKind::kSpecular:
+      if (tally != nullptr) tally->record_crossing(dim, plane, x, v, out_sign);
+      v[dim] = -v[dim];
+      if (tally != nullptr) tally->record_crossing(dim, plane, x, v, -out_sign);
+      ++stats.wall_hits;
+      break;
+    case BoundaryKind::kDiffuse: {
+      if (tally != nullptr) tally->record_crossing(dim, plane, x, v, out_sign);
+      const double sigma = std::sqrt(f.k_B_T / mass);
+      const double un = rng.uniform(core::RngPurpose::kBoundary, pid, step, 0, hits);
+      const double vn = sigma * std::sqrt(-2.0 * std::log(un));
+      std::uint32_t m = 0;
+      for (int t = 0; t < 3; ++t) {
+        if (t == dim) continue;
+        v[t] = f.velocity[static_cast<std::size_t>(t)] +
+               sigma * rng.normal(core::RngPurpose::kBoundary, pid, step, 1, 2 * hits + m);
+        ++m;
+      }
+      v[dim] = side == 0 ? vn : -vn;
+      if (tally != nullptr) tally->record_crossing(dim, plane, x, v, -out_sign);
+      ++hits;
+      ++stats.wall_hits;
+      break;
+    }
+    case BoundaryKind::kOpen:
+      if (tally != nullptr) tally->record_crossing(dim, plane, x, v, out_sign);
+      return true;
+  }
+  return false;
+}
+
+void settle_in_box(const DomainBoundaries& bc, const double* lo, const double* hi, double* x, const double* v,
+                   FaceTally* tally) {
+  for (int d = 0; d < 3; ++d) {
+    const auto u = static_cast<std::size_t>(d);
+    // Keep [lo, hi): a periodic particle on the top face belongs at lo (a wrap:
+    // tallied on the seam), a wall or open-face particle on it just inside.
+    if (x[d] >= hi[d]) {
+      if (bc.face[u][1].kind == BoundaryKind::kPeriodic) {
+        if (tally != nullptr) tally->record_crossing(d, 0, x, v, v[d] >= 0.0 ? 1.0 : -1.0);
+        x[d] = lo[d];
+      } else {
+        x[d] = std::nextafter(hi[d], lo[d]);
+      }
+    }
+    if (x[d] < lo[d]) x[d] = lo[d];
+  }
+}
+
 namespace {
 
 // Bounds per direction of the box, cached for the hot loop.
@@ -108,68 +173,18 @@ bool trace(ParticleStore& s, std::size_t i, const double* x0, const double* x_ta
     }
     t_left -= t_hit;
     if (dim < 0) break;
-    const auto u = static_cast<std::size_t>(dim);
     const int side = v[dim] > 0.0 ? 1 : 0;
-    const FaceBoundary& f = bc.face[u][static_cast<std::size_t>(side)];
-    const double wall = side == 0 ? b.lo[u] : b.hi[u];
-    // Domain-face events: plane 0 or cells(dim) of the tally; the outward
-    // crossing has sign +1 on the high face, −1 on the low one.
-    const double out_sign = side == 1 ? 1.0 : -1.0;
-    const int plane = tally != nullptr && side == 1 ? tally->grid().cells(dim) : 0;
-    x[dim] = wall;
-    switch (f.kind) {
-      case BoundaryKind::kPeriodic:
-        // A periodic seam is plane 0 of the tally.
-        if (tally != nullptr) tally->record_crossing(dim, 0, x, v, out_sign);
-        x[dim] = side == 0 ? b.hi[u] : b.lo[u];
-        ++stats.wraps;
-        break;
-      case BoundaryKind::kSpecular:
-        if (tally != nullptr) tally->record_crossing(dim, plane, x, v, out_sign);
-        v[dim] = -v[dim];
-        if (tally != nullptr) tally->record_crossing(dim, plane, x, v, -out_sign);
-        ++stats.wall_hits;
-        break;
-      case BoundaryKind::kDiffuse: {
-        if (tally != nullptr) tally->record_crossing(dim, plane, x, v, out_sign);
-        const double sigma = std::sqrt(f.k_B_T / mass);
-        const double un = rng.uniform(core::RngPurpose::kBoundary, pid, step, 0, hits);
-        const double vn = sigma * std::sqrt(-2.0 * std::log(un));
-        std::uint32_t m = 0;
-        for (int t = 0; t < 3; ++t) {
-          if (t == dim) continue;
-          v[t] = f.velocity[static_cast<std::size_t>(t)] +
-                 sigma * rng.normal(core::RngPurpose::kBoundary, pid, step, 1, 2 * hits + m);
-          ++m;
-        }
-        v[dim] = side == 0 ? vn : -vn;
-        if (tally != nullptr) tally->record_crossing(dim, plane, x, v, -out_sign);
-        ++hits;
-        ++stats.wall_hits;
-        break;
-      }
-      case BoundaryKind::kOpen:
-        if (tally != nullptr) tally->record_crossing(dim, plane, x, v, out_sign);
-        return true;
-    }
+    if (face_event(bc.face[static_cast<std::size_t>(dim)][static_cast<std::size_t>(side)], dim, side,
+                   b.lo[static_cast<std::size_t>(dim)], b.hi[static_cast<std::size_t>(dim)], x, v, pid, step, hits,
+                   mass, rng, stats, tally))
+      return true;
     if (t_left <= 0.0) break;
   }
   if (t_left > 0.0)
     throw Error(ErrorKind::kNumerical, "particle id " + std::to_string(pid) + ", step " + std::to_string(step),
                 "particle crossed a domain face more than 10000 times in one step");
+  settle_in_box(bc, b.lo.data(), b.hi.data(), x, v, tally);
   for (int d = 0; d < 3; ++d) {
-    const auto u = static_cast<std::size_t>(d);
-    // Keep [lo, hi): a periodic particle on the top face belongs at lo (a wrap:
-    // tallied on the seam), a wall or open-face particle on it just inside.
-    if (x[d] >= b.hi[u]) {
-      if (bc.face[u][1].kind == BoundaryKind::kPeriodic) {
-        if (tally != nullptr) tally->record_crossing(d, 0, x, v, v[d] >= 0.0 ? 1.0 : -1.0);
-        x[d] = b.lo[u];
-      } else {
-        x[d] = std::nextafter(b.hi[u], b.lo[u]);
-      }
-    }
-    if (x[d] < b.lo[u]) x[d] = b.lo[u];
     s.x(d)[i] = x[d];
     s.v(d)[i] = v[d];
   }

@@ -67,19 +67,41 @@ Dsmc::Dsmc(const ParticleDomain& domain, const DomainBoundaries& bc, const DsmcP
   if (!(params.mass > 0.0)) throw Error(ErrorKind::kConfig, "particles", "mass must be positive");
 }
 
+void Dsmc::set_stream_hook(StreamHook* hook) {
+  if (hook != nullptr) {
+    if (model_ && model_->name() != "dsmc")
+      throw Error(ErrorKind::kConfig, "particles.collisions",
+                  "structures need the cell-based \"dsmc\" model (the grid-free pair searches do not take cut cells)");
+    for (const auto& d : bc_.face)
+      for (const auto& f : d)
+        if (f.kind == BoundaryKind::kOpen)
+          throw Error(ErrorKind::kConfig, "particles.boundary", "structures need a closed or periodic box (no open face)");
+  }
+  hook_ = hook;
+}
+
 StreamStats Dsmc::stream(double dt) {
   // The whole box's faces: a rank's block faces inside the domain are not
   // boundaries, its particles just leave for their new owner in sort(). On
   // one rank of several the stream records the cells in the rank's block and
   // lists the particles that left it.
   const auto step = static_cast<std::uint32_t>(step_);
-  if (domain_ && domain_->size() > 1) {
+  const bool split = domain_ && domain_->size() > 1;
+  const StreamContext ctx{global_cells_, cells_,       domain_ ? domain_->local_box() : global_cells_.box(),
+                          bc_,           rng_,         step,
+                          dt,            params_.mass, tally_,
+                          domain_.get(), split ? &leavers_ : nullptr};
+  if (hook_ != nullptr) hook_->before_stream(store_, ctx);
+  StreamStats s;
+  if (split) {
     const OwnedCells owned{domain_->local_box(), &leavers_};
-    const StreamStats s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
+    s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
     leavers_listed_ = true;
-    return s;
+  } else {
+    s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_);
   }
-  return particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_);
+  if (hook_ != nullptr) hook_->after_stream(store_, ctx, s);
+  return s;
 }
 
 void Dsmc::sort() {
@@ -106,6 +128,7 @@ CollisionStats Dsmc::collide(double dt) {
     ctx.global_cells = global_cells_.cells();
     ctx.domain = domain_.get();
   }
+  if (hook_ != nullptr) ctx.cuts = hook_->cut_cells();
   const CollisionStats s = model_->collide(store_, ctx);
   total_.candidates += s.candidates;
   total_.collisions += s.collisions;

@@ -272,6 +272,18 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   // laid out by rounds and tested eight cells at a time (the same states).
   constexpr std::size_t kChunk = 64, kAhead = 4;
   if (ncand_.size() < kChunk) ncand_.resize(kChunk);
+  const double* scale = ctx.cuts != nullptr ? ctx.cuts->volume_scale : nullptr;
+  const CutCells::Split* splits = ctx.cuts != nullptr ? ctx.cuts->splits : nullptr;
+  const std::size_t num_splits = ctx.cuts != nullptr ? ctx.cuts->num_splits : 0;
+  std::size_t next_split = 0;
+  // A split cell keeps its remainder (its sides round their counts at random).
+  split_remainder_.resize(num_splits);
+  for (std::size_t k = 0; k < num_splits; ++k) {
+    if (splits[k].cell >= ncell || (k > 0 && splits[k].cell <= splits[k - 1].cell))
+      throw Error("NtcHardSphere::collide: split cells must be distinct local cells in increasing order");
+    split_remainder_[k] = remainder_[splits[k].cell];
+  }
+  const double* split_remainder = split_remainder_.data();
   // The velocities and ids of a cell a few ahead: the two random particles a
   // candidate touches per cell defeat the hardware prefetcher (-0.8 ns per
   // particle-step at 10^6).
@@ -295,12 +307,30 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
     std::size_t blocks = 0;
     // Without branches (so it vectorises): a cell of 0 or 1 particles has
     // n (n - 1) = ±0, so its select is its remainder (< 1) and nothing changes.
-    for (std::size_t c = c0; c < c1; ++c) {
-      const double n = store.cell_count(c);
-      const double select = n * (n - 1.0) * coeff * vr_max_[c] + remainder_[c];
-      const auto ncand = static_cast<std::uint32_t>(select);
-      remainder_[c] = select - ncand;
-      ncand_[c - c0] = ncand;
+    if (scale == nullptr) {
+      for (std::size_t c = c0; c < c1; ++c) {
+        const double n = store.cell_count(c);
+        const double select = n * (n - 1.0) * coeff * vr_max_[c] + remainder_[c];
+        const auto ncand = static_cast<std::uint32_t>(select);
+        remainder_[c] = select - ncand;
+        ncand_[c - c0] = ncand;
+      }
+    } else {
+      // Cut cells: the count in the free volume V_c / scale (the same
+      // doubles as above in whole cells, where scale is 1).
+      for (std::size_t c = c0; c < c1; ++c) {
+        const double n = store.cell_count(c);
+        const double select = n * (n - 1.0) * coeff * vr_max_[c] * scale[c] + remainder_[c];
+        const auto ncand = static_cast<std::uint32_t>(select);
+        remainder_[c] = select - ncand;
+        ncand_[c - c0] = ncand;
+      }
+    }
+    // Split cells collide side by side after the sweep (collide_split): none here.
+    for (; next_split < num_splits && splits[next_split].cell < c1; ++next_split) {
+      const std::size_t c = splits[next_split].cell;
+      remainder_[c] = split_remainder[next_split];
+      ncand_[c - c0] = 0;
     }
     for (std::size_t c = c0; c < c1; ++c) {
       const std::uint32_t ncand = ncand_[c - c0];
@@ -395,7 +425,74 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
       stats.candidates += ncand;
     }
   }
+  for (std::size_t k = 0; k < num_splits; ++k) collide_split(store, splits[k], ctx, coeff, stats);
   return stats;
+}
+
+void NtcHardSphere::collide_split(ParticleStore& store, const CutCells::Split& split, const CollisionContext& ctx,
+                                  double coeff, CollisionStats& stats) {
+  // Each side of the plane is a cell of its own (volume V_c / scale): its
+  // particles in id order, N_s (N_s − 1) coeff v_r,max scale candidates
+  // rounded at random (uniform (kCollision, cell, step, stage 3, side)),
+  // candidate k from blocks 2k, 2k + 1 of stage 1 + side, as in a whole cell.
+  const std::size_t c = split.cell;
+  const std::uint32_t n = store.cell_count(c);
+  if (n < 2) return;
+  if (order_.size() < 2 * n) order_.resize(2 * n);
+  store.cell_id_order(c, order_.data());
+  std::uint32_t* side_lo = order_.data() + n;
+  std::uint32_t n_lo = 0, n_hi = 0;
+  const double* px = store.x(0);
+  // Stable partition in id order: the low side to the front of the second
+  // half, the high side to the front of the first (its entries already read).
+  for (std::uint32_t k = 0; k < n; ++k) {
+    const std::uint32_t i = order_[k];
+    if (px[i] < split.plane_x) {
+      side_lo[n_lo++] = i;
+    } else {
+      order_[n_hi++] = i;
+    }
+  }
+  double* vx = store.v(0);
+  double* vy = store.v(1);
+  double* vz = store.v(2);
+  const std::uint64_t cell_id = ctx.global_cell_id(c);
+  double vr_max = vr_max_[c];
+  for (int side = 0; side < 2; ++side) {
+    const std::uint32_t ns = side == 0 ? n_lo : n_hi;
+    const std::uint32_t* list = side == 0 ? side_lo : order_.data();
+    if (ns < 2) continue;
+    const double sc = side == 0 ? split.scale_lo : split.scale_hi;
+    const double select = static_cast<double>(ns) * (ns - 1.0) * coeff * vr_max * sc;
+    const double u = ctx.rng.uniform(core::RngPurpose::kCollision, cell_id, ctx.step, 3, static_cast<std::uint32_t>(side));
+    const auto ncand = static_cast<std::uint32_t>(select) + static_cast<std::uint32_t>(u < select - std::floor(select));
+    for (std::uint32_t k = 0; k < ncand; ++k) {
+      const auto b0 = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 1 + static_cast<std::uint32_t>(side), 2 * k);
+      const auto b1 = ctx.rng.block(core::RngPurpose::kCollision, cell_id, ctx.step, 1 + static_cast<std::uint32_t>(side), 2 * k + 1);
+      const std::uint64_t w0 = b0[0] | std::uint64_t{b0[1]} << 32, w2 = b0[2] | std::uint64_t{b0[3]} << 32;
+      const std::uint64_t w1 = b1[0] | std::uint64_t{b1[1]} << 32, w3 = b1[2] | std::uint64_t{b1[3]} << 32;
+      std::uint32_t ii, jj;
+      pick_pair(w0, ns, ii, jj);
+      const std::uint32_t i = list[ii], j = list[jj];
+      const double gx = vx[i] - vx[j], gy = vy[i] - vy[j], gz = vz[i] - vz[j];
+      const double vr2 = gx * gx + gy * gy + gz * gz;
+      if (vr2 > vr_max * vr_max) vr_max = std::fmax(vr_max, std::sqrt(vr2));
+      const double limit = open_uniform(w2) * vr_max;
+      ++stats.candidates;
+      if (vr2 < limit * limit) continue;
+      double v1[3] = {vx[i], vy[i], vz[i]};
+      double v2[3] = {vx[j], vy[j], vz[j]};
+      scatter_isotropic(v1, v2, 2.0 * open_uniform(w1) - 1.0, unit_circle_of_word(w3));
+      vx[i] = v1[0];
+      vy[i] = v1[1];
+      vz[i] = v1[2];
+      vx[j] = v2[0];
+      vy[j] = v2[1];
+      vz[j] = v2[2];
+      ++stats.collisions;
+    }
+  }
+  vr_max_[c] = vr_max;
 }
 
 }  // namespace fluctus::particles

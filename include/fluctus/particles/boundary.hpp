@@ -59,6 +59,24 @@ struct StreamStats {
   std::uint64_t removed = 0;    ///< particles that left through open faces (removed from the store)
 };
 
+/// \brief A particle on face (dim, side) of the box [lo, hi] along dim meets
+/// that face (the event of stream()'s trace, also used by the structures'
+/// event loop): periodic, it reappears on the opposite face; specular, v[dim]
+/// changes sign; diffuse, it is re-emitted from the wall's flux-weighted
+/// Maxwellian with random numbers (RngPurpose::kBoundary, pid, step) of hit
+/// number `hits` (incremented); open, it leaves (returns true). x[dim] is set
+/// on the face (the opposite one for a wrap); `tally` (nullptr: none) counts
+/// the crossings as stream() does; `stats` counts the hit or wrap.
+bool face_event(const FaceBoundary& f, int dim, int side, double lo, double hi, double* x, double* v,
+                std::uint64_t pid, std::uint32_t step, std::uint32_t& hits, double mass, const core::Rng& rng,
+                StreamStats& stats, FaceTally* tally);
+
+/// \brief Puts a particle that ended a flight on the box [lo, hi] into [lo, hi)
+/// as stream() does: on a periodic top face it wraps to lo (tallied on the
+/// seam), on any other top face it moves just inside.
+void settle_in_box(const DomainBoundaries& bc, const double* lo, const double* hi, double* x, const double* v,
+                   FaceTally* tally);
+
 /// \brief Moves every particle ballistically by v dt and applies the face
 /// boundaries of the box of `cells` (wall hits happen at the exact crossing
 /// time, so a re-emitted particle flies the rest of the step with its new

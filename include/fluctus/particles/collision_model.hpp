@@ -78,6 +78,25 @@ struct CollisionStats {
   std::uint64_t collisions = 0;  ///< pairs accepted (each changes two particles)
 };
 
+/// \brief Cells cut by structures (docs/theory.md "Cut cells"): the NTC
+/// sweep's candidate count of a cell uses its free volume, and a cell split
+/// by a plane pairs the particles of each side only, with that side's volume.
+struct CutCells {
+  /// \brief Per local cell V_c / V_free (1 in whole cells; 0 in cells with no
+  /// free volume, which hold no particles); nullptr: every cell whole.
+  const double* volume_scale = nullptr;
+  /// \brief A local cell split by the plane x = plane_x: its particles with
+  /// x < plane_x collide among themselves in V_c / scale_lo, the others in V_c / scale_hi.
+  struct Split {
+    std::uint32_t cell = 0;
+    double plane_x = 0.0;   ///< (length units)
+    double scale_lo = 1.0;  ///< V_c / V_lo
+    double scale_hi = 1.0;  ///< V_c / V_hi
+  };
+  const Split* splits = nullptr;
+  std::size_t num_splits = 0;
+};
+
 /// \brief Everything a collision sweep reads besides the particles.
 struct CollisionContext {
   const core::Grid& cells;  ///< the particle cells (the store is sorted on them)
@@ -97,6 +116,9 @@ struct CollisionContext {
   /// ParticleDomain), nullptr on one process: the grid-free models exchange a
   /// ghost layer of particles with the neighbour ranks (the sweep is collective).
   const ParticleDomain* domain = nullptr;
+  /// \brief Cells cut by structures (nullptr: none). The grid-free models
+  /// do not take them (Dsmc refuses structures with them).
+  const CutCells* cuts = nullptr;
 
   /// \brief The global linear cell id (x fastest) of local linear cell c of `cells`.
   [[nodiscard]] std::uint64_t global_cell_id(std::size_t c) const {

@@ -13,6 +13,7 @@
 #include "fluctus/particles/migration.hpp"
 #include "fluctus/particles/particle_domain.hpp"
 #include "fluctus/particles/particle_store.hpp"
+#include "fluctus/particles/stream_hook.hpp"
 
 namespace fluctus::particles {
 
@@ -74,6 +75,13 @@ class Dsmc {
   void set_face_tally(FaceTally* tally) { tally_ = tally; }
   [[nodiscard]] FaceTally* face_tally() const { return tally_; }
 
+  /// \brief Bodies that move and collide with the particles within each
+  /// stream() (the structures module's; nullptr: none; not owned). With a
+  /// hook the collision sweep takes its cut cells (only the cell-based
+  /// "dsmc" model can), and no face may be open.
+  void set_stream_hook(StreamHook* hook);
+  [[nodiscard]] StreamHook* stream_hook() const { return hook_; }
+
   /// \brief The phases of one step, for timing; step() calls them in order.
   StreamStats stream(double dt);
   /// \brief Sort by cell; on a ParticleDomain first migrate the particles to
@@ -110,6 +118,7 @@ class Dsmc {
   ParticleStore store_;
   std::uint64_t step_ = 0;
   FaceTally* tally_ = nullptr;
+  StreamHook* hook_ = nullptr;
   CollisionStats total_;
   MigrationStats migrated_;
   // On one rank of several: the particles the last stream() moved out of the

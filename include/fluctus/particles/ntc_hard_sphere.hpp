@@ -22,6 +22,10 @@ namespace fluctus::particles {
 /// isotropically (scatter_isotropic). v_r,max is kept per cell and raised to
 /// any candidate's v_r that exceeds it (before the acceptance test).
 ///
+/// Cut cells (CollisionContext::cuts, docs/theory.md "Cut cells"): M_c uses
+/// the free volume; a cell split by a plane takes each side as a cell of its
+/// own (no pair across it).
+///
 /// Pairs are drawn by rank among the cell's ids (ParticleStore::cell_id_order), and every
 /// random number is keyed by (seed, RngPurpose::kCollision, global cell id,
 /// step): candidate k uses Philox blocks 2k (two 32-bit words pick i and j, two
@@ -49,8 +53,13 @@ class NtcHardSphere final : public CollisionModel {
   void set_vectorised(bool on) { vectorised_ = on; }
 
  private:
+  // One cell split by a plane (CutCells::Split): each side collides on its own.
+  void collide_split(ParticleStore& store, const CutCells::Split& split, const CollisionContext& ctx, double coeff,
+                     CollisionStats& stats);
+
   DsmcParams params_;
   std::vector<double> vr_max_;
+  std::vector<double> split_remainder_;
   std::vector<double> remainder_;
   // Scratch of the sweep, kept between steps: a cell's slots in id order, the
   // candidate counts of a chunk of cells, and its candidates' Philox counters and words.
