@@ -20,13 +20,13 @@ double sphere_contact_time(const std::array<double, 3>& r, const std::array<doub
   return c / (-ru + std::sqrt(disc));
 }
 
-double collide(Bead& bead, const std::array<double, 3>& r, double* v, double m) {
+double collide(Bead& bead, const std::array<double, 3>& r, double* v, double m, double scale) {
   const double rr = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
   const double n[3] = {r[0] / rr, r[1] / rr, r[2] / rr};
   double un = 0.0;
   for (int d = 0; d < 3; ++d) un += (v[d] - bead.velocity[static_cast<std::size_t>(d)]) * n[d];
   const double M = bead.mass;
-  const double J = -2.0 * m * M * un / (m + M);
+  const double J = -2.0 * m * M * un / (m + M) * scale;
   for (int d = 0; d < 3; ++d) {
     const auto u = static_cast<std::size_t>(d);
     v[d] += (J / m) * n[d];

@@ -13,11 +13,11 @@ double plane_contact_time(double gap, double u, int side) {
   return std::fmax(gap, 0.0) / closing;
 }
 
-double collide(Piston& piston, double& v_x, double m) {
+double collide(Piston& piston, double& v_x, double m, double scale) {
   const double M = piston.mass, V = piston.velocity, v = v_x;
   // The 1D elastic collision (docs/theory.md "Suspended structures").
-  const double V_new = V + 2.0 * m * (v - V) / (M + m);
-  v_x = v + 2.0 * M * (V - v) / (M + m);
+  const double V_new = V + scale * (2.0 * m * (v - V) / (M + m));
+  v_x = v + scale * (2.0 * M * (V - v) / (M + m));
   const double impulse = M * (V_new - V);
   piston.velocity = V_new;
   piston.impulse += impulse;

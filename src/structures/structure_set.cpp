@@ -26,7 +26,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kSlack = 1e-9;
 // Events of one step beyond which the step is taken as runaway (a particle
 // trapped between a structure and a wall, say).
-constexpr std::uint64_t kMaxEvents = 100000000;
+constexpr std::uint64_t kMaxEvents = 1000000;
 
 std::string where_of(std::size_t k) { return "structures[" + std::to_string(k) + "]"; }
 
@@ -43,12 +43,6 @@ void StructureSet::Candidates::clear() {
   slot.clear();
   hits.clear();
   side.clear();
-}
-
-double StructureSet::image(double r, int d) const {
-  const auto u = static_cast<std::size_t>(d);
-  if (!periodic_[u]) return r;
-  return r - len_[u] * std::nearbyint(r / len_[u]);
 }
 
 void StructureSet::validate(const core::Grid& box, const particles::DomainBoundaries& bc) const {
@@ -351,7 +345,8 @@ void StructureSet::gather(const particles::ParticleStore& store, const particles
 }
 
 bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, double vb, int my_rank,
-                           particles::StreamStats* stats, particles::FaceTally* tally, std::uint64_t& collisions) {
+                           particles::StreamStats* stats, particles::FaceTally* tally, std::uint64_t& collisions,
+                           std::uint64_t& events) {
   const core::Grid& g = ctx.global_cells;
   const std::size_t n = c.size(), nb = beads_.size(), np = pistons_.size();
   const double m = ctx.mass;
@@ -370,13 +365,17 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
     return false;
   };
   if (too_fast()) return false;
+  deferred_.assign(3 * nb + np, 0.0);
   // Event kinds.
   enum Kind { kNone, kFace, kBead, kPiston, kBeadWall, kPistonWall, kBeadBead, kPistonPiston, kBeadPiston };
   double t = 0.0;
+  int last_kind = kNone;
   particles::StreamStats scratch;
-  for (std::uint64_t events = 0;; ++events) {
-    if (events > kMaxEvents)
-      throw Error(ErrorKind::kNumerical, "step " + std::to_string(ctx.step), "structures: runaway event sequence");
+  for (std::uint64_t e = 0;; ++e) {
+    if (e > kMaxEvents)
+      throw Error(ErrorKind::kNumerical, "step " + std::to_string(ctx.step),
+                  "structures: more than 10^6 events in one step (last kind " + std::to_string(last_kind) + ", time " +
+                      std::to_string(t) + ")");
     double best = ctx.dt - t;
     Kind kind = kNone;
     std::size_t who = 0, what = 0;
@@ -436,7 +435,7 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
         if (periodic_[e]) continue;
         double tw = kInf;
         if (B.velocity[e] > 0.0) tw = std::fmax(hi[d] - B.radius - B.position[e], 0.0) / B.velocity[e];
-        if (B.velocity[e] < 0.0) tw = std::fmax(lo[d] + B.radius - B.position[e], 0.0) / B.velocity[e];
+        if (B.velocity[e] < 0.0) tw = std::fmax(B.position[e] - B.radius - lo[d], 0.0) / -B.velocity[e];
         if (tw < best) {
           best = tw;
           kind = kBeadWall;
@@ -475,7 +474,7 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
       const Piston& P = pistons_[k];
       double tw = kInf;
       if (P.velocity > 0.0) tw = std::fmax(hi[0] - P.position, 0.0) / P.velocity;
-      if (P.velocity < 0.0) tw = std::fmax(lo[0] - P.position, 0.0) / P.velocity;
+      if (P.velocity < 0.0) tw = std::fmax(P.position - lo[0], 0.0) / -P.velocity;
       if (tw < best) {
         best = tw;
         kind = kPistonWall;
@@ -514,7 +513,9 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
       }
     for (Piston& P : pistons_) P.position += P.velocity * best;
     t += best;
+    last_kind = kind;
     if (kind == kNone) break;
+    ++events;
     switch (kind) {
       case kFace: {
         double x[3] = {c.x[0][who], c.x[1][who], c.x[2][who]};
@@ -539,7 +540,14 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
           r[e] = image(c.x[e][who] - B.position[e], d);
           v[d] = c.v[e][who];
         }
-        collide(B, r, v, m);
+        if (frozen_) {
+          // (broken variant) the impulse is applied after the step
+          Bead ghost = B;
+          collide(ghost, r, v, m, impulse_scale_);
+          for (std::size_t d = 0; d < 3; ++d) deferred_[what * 3 + d] += ghost.velocity[d] - B.velocity[d];
+        } else {
+          collide(B, r, v, m, impulse_scale_);
+        }
         for (std::size_t d = 0; d < 3; ++d) c.v[d][who] = v[d];
         ++collisions;
         break;
@@ -547,7 +555,13 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
       case kPiston: {
         Piston& P = pistons_[what];
         c.x[0][who] = P.position;  // on the plane (its side is kept in c.side)
-        collide(P, c.v[0][who], m);
+        if (frozen_) {
+          Piston ghost = P;
+          collide(ghost, c.v[0][who], m, impulse_scale_);
+          deferred_[3 * nb + what] += ghost.velocity - P.velocity;
+        } else {
+          collide(P, c.v[0][who], m, impulse_scale_);
+        }
         ++collisions;
         break;
       }
@@ -589,6 +603,11 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
         break;
     }
     if (too_fast()) return false;
+  }
+  if (frozen_) {
+    for (std::size_t b = 0; b < nb; ++b)
+      for (std::size_t d = 0; d < 3; ++d) beads_[b].velocity[d] += deferred_[3 * b + d];
+    for (std::size_t k = 0; k < np; ++k) pistons_[k].velocity += deferred_[3 * nb + k];
   }
   // Round-off: no particle ends inside a bead or on the wrong side of a piston.
   for (std::size_t p = 0; p < n; ++p) {
@@ -656,13 +675,14 @@ void StructureSet::before_stream(particles::ParticleStore& store, const particle
   const std::vector<Bead> beads0 = beads_;
   const std::vector<Piston> pistons0 = pistons_;
   const int my_rank = ctx.domain != nullptr ? ctx.domain->rank() : 0;
-  std::uint64_t collisions = 0;
+  std::uint64_t collisions = 0, events = 0;
   for (int attempt = 0;; ++attempt) {
     select(store, ctx, vb, v_max, slots_);
     gather(store, ctx, slots_, cand_);
     Candidates work = cand_;
     collisions = 0;
-    if (process(work, ctx, vb, my_rank, nullptr, nullptr, collisions)) break;
+    events = 0;
+    if (process(work, ctx, vb, my_rank, nullptr, nullptr, collisions, events)) break;
     beads_ = beads0;
     pistons_ = pistons0;
     ++stats_.redos;
@@ -674,8 +694,10 @@ void StructureSet::before_stream(particles::ParticleStore& store, const particle
   pistons_ = pistons0;
   pending_stats_ = particles::StreamStats{};
   collisions = 0;
-  process(cand_, ctx, kInf, my_rank, &pending_stats_, ctx.tally, collisions);
+  events = 0;
+  process(cand_, ctx, kInf, my_rank, &pending_stats_, ctx.tally, collisions, events);
   stats_.collisions += collisions;
+  stats_.events += events;
   stats_.candidates += cand_.size();
   ++stats_.steps;
   // Out of the ballistic pass: this rank's candidates stand still in it.

@@ -30,7 +30,8 @@ struct Bead {
 /// (on the surface up to round-off): with n = r/|r| and u_n = (v − V)·n < 0,
 /// the impulse J = −2 m M u_n/(m + M) along n goes to the particle
 /// (v' = v + (J/m) n) and −J n to the bead (V' = V − (J/M) n). Adds −J n to
-/// bead.impulse. Returns J (momentum units).
-double collide(Bead& bead, const std::array<double, 3>& r, double* v, double m);
+/// bead.impulse. Returns J (momentum units). `scale` ≠ 1 multiplies J: a
+/// deliberately broken rule (energy not conserved) for the tests that must fail.
+double collide(Bead& bead, const std::array<double, 3>& r, double* v, double m, double scale = 1.0);
 
 }  // namespace fluctus::structures

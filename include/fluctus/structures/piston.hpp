@@ -21,7 +21,8 @@ struct Piston {
 
 /// \brief The elastic collision of a particle of mass m and x-velocity v_x
 /// (overwritten) with the piston (docs/theory.md): V' = V + 2m(v_x − V)/(M + m),
-/// v_x' = v_x + 2M(V − v_x)/(M + m). Adds the impulse to piston.impulse and returns it.
-double collide(Piston& piston, double& v_x, double m);
+/// v_x' = v_x + 2M(V − v_x)/(M + m). Adds the impulse to piston.impulse and
+/// returns it. `scale` ≠ 1 multiplies both changes (a broken rule for tests).
+double collide(Piston& piston, double& v_x, double m, double scale = 1.0);
 
 }  // namespace fluctus::structures

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -21,6 +22,7 @@ struct EventStats {
   std::uint64_t steps = 0;
   std::uint64_t candidates = 0;  ///< particles moved event by event (summed over steps)
   std::uint64_t collisions = 0;  ///< particle-structure collisions
+  std::uint64_t events = 0;      ///< events of every kind (collisions, face hits and wraps, structure events)
   std::uint64_t redos = 0;       ///< steps whose events were redone with a larger speed bound
 };
 
@@ -63,6 +65,13 @@ class StructureSet final : public particles::StreamHook {
   [[nodiscard]] std::vector<Bead>& beads() { return beads_; }
   [[nodiscard]] std::vector<Piston>& pistons() { return pistons_; }
   [[nodiscard]] const EventStats& event_stats() const { return stats_; }
+  /// \brief Multiplies every particle-structure impulse (1: the elastic
+  /// rule). Anything else is a deliberately broken variant for the tests.
+  void set_impulse_scale(double s) { impulse_scale_ = s; }
+  /// \brief Applies the particles' impulses to the structures only at the end
+  /// of each step instead of at each event (a deliberately broken variant
+  /// for the tests: the structure's velocity is not updated during the step).
+  void set_frozen_within_step(bool on) { frozen_ = on; }
 
   /// \brief Removes the particles inside a bead, and moves a particle lying
   /// exactly on a piston's plane just off it (so every particle has a side).
@@ -109,13 +118,21 @@ class StructureSet final : public particles::StreamHook {
   // structure exceeded speed vb. Face events of this rank's candidates go to
   // `stats` and `tally`.
   bool process(Candidates& c, const particles::StreamContext& ctx, double vb, int my_rank,
-               particles::StreamStats* stats, particles::FaceTally* tally, std::uint64_t& collisions);
+               particles::StreamStats* stats, particles::FaceTally* tally, std::uint64_t& collisions,
+               std::uint64_t& events);
   void update_cuts(const particles::StreamContext& ctx);
-  [[nodiscard]] double image(double r, int d) const;
+  // Minimum image along d (a no-op on walled directions).
+  [[nodiscard]] double image(double r, int d) const {
+    const auto u = static_cast<std::size_t>(d);
+    return periodic_[u] ? r - len_[u] * std::nearbyint(r / len_[u]) : r;
+  }
 
   std::vector<Bead> beads_;
   std::vector<Piston> pistons_;
   EventStats stats_;
+  double impulse_scale_ = 1.0;
+  std::vector<double> deferred_;  // the broken variant's velocity changes of the step
+  bool frozen_ = false;
   // Box of the last step (for minimum images).
   std::array<double, 3> lo_{}, len_{};
   std::array<bool, 3> periodic_{};

@@ -146,3 +146,55 @@ TEST(StructureSet, ValidationNamesTheStructure) {
   b.position = {0.5, 4, 4};
   fails(StructureSet({b}, {}), walls_x, "cuts the wall");
 }
+
+#include "fluctus/particles/dsmc.hpp"
+
+namespace {
+// One particle and a structure in an engine without collisions.
+struct Single {
+  core::Grid grid{{8, 4, 4}, {8.0, 4.0, 4.0}};
+  particles::DomainBoundaries bc = particles::DomainBoundaries::all(particles::FaceBoundary::periodic());
+  std::unique_ptr<particles::Dsmc> dsmc;
+  StructureSet set;
+  explicit Single(StructureSet s) : set(std::move(s)) {
+    bc.face[0] = {particles::FaceBoundary::specular(), particles::FaceBoundary::specular()};
+    dsmc = std::make_unique<particles::Dsmc>(grid, bc, particles::DsmcParams{}, nullptr, core::Rng(1));
+    dsmc->set_stream_hook(&set);
+  }
+};
+}  // namespace
+
+TEST(StructureSet, ParticleBouncesOffThePistonFromEitherSide) {
+  for (const int side : {-1, 1}) {
+    Piston p;
+    p.position = 4.0;
+    p.mass = 3.0;
+    Single s(StructureSet({}, {p}));
+    // 0.5 from the plane, moving towards it at 1: hits at t = 0.5 within a step of 1.
+    s.dsmc->store().add({4.0 + side * 0.5, 2.0, 2.0}, {-side * 1.0, 0.0, 0.0}, 7);
+    s.dsmc->step(1.0);
+    const double m = 1.0, M = 3.0;
+    const double v_after = -side * 1.0 + 2 * M * (0.0 + side * 1.0) / (M + m);  // v + 2M(V − v)/(M + m)
+    const double V_after = 2 * m * (-side * 1.0) / (M + m);
+    EXPECT_NEAR(s.dsmc->store().v(0)[0], v_after, 1e-15) << side;
+    EXPECT_NEAR(s.set.pistons()[0].velocity, V_after, 1e-15) << side;
+    // Both flew the rest of the step (0.5) with their new velocities.
+    EXPECT_NEAR(s.set.pistons()[0].position, 4.0 + 0.5 * V_after, 1e-14) << side;
+    EXPECT_NEAR(s.dsmc->store().x(0)[0], 4.0 + 0.5 * v_after, 1e-14) << side;
+  }
+}
+
+TEST(StructureSet, ParticleBouncesOffTheBeadAcrossAPeriodicFace) {
+  Bead b;
+  b.position = {4.0, 0.3, 2.0};  // the bead straddles the periodic y faces
+  b.radius = 1.0;
+  b.mass = 5.0;
+  Single s(StructureSet({b}, {}));
+  // Head-on along y through the wrap: from y = 3.8 (image −0.2) moving +y, 1.5 − 1 = ... contact at gap 0.5.
+  s.dsmc->store().add({4.0, 3.8, 2.0}, {0.0, 1.0, 0.0}, 3);
+  s.dsmc->step(1.0);
+  const double m = 1.0, M = 5.0;
+  EXPECT_NEAR(s.dsmc->store().v(1)[0], 1.0 - 2 * M / (M + m), 1e-14);
+  EXPECT_NEAR(s.set.beads()[0].velocity[1], 2 * m / (M + m), 1e-14);
+  EXPECT_EQ(s.set.count_excluded(s.dsmc->store(), s.grid), 0u);
+}
