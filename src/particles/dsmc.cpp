@@ -2,6 +2,9 @@
 /// \brief The DSMC step: stream, sort, collide.
 #include "fluctus/particles/dsmc.hpp"
 
+#include <limits>
+#include <string>
+
 #include "fluctus/core/error.hpp"
 
 namespace fluctus::particles {
@@ -67,11 +70,18 @@ Dsmc::Dsmc(const ParticleDomain& domain, const DomainBoundaries& bc, const DsmcP
   if (!(params.mass > 0.0)) throw Error(ErrorKind::kConfig, "particles", "mass must be positive");
 }
 
+std::uint32_t Dsmc::step_key() const {
+  if (step_ > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorKind::kRuntime, "particle step " + std::to_string(step_),
+                "beyond 2^32 - 1: the random numbers key a particle step by 32 bits");
+  return static_cast<std::uint32_t>(step_);
+}
+
 void Dsmc::set_stream_hook(StreamHook* hook) {
   if (hook != nullptr) {
-    if (model_ && model_->name() != "dsmc")
+    if (model_ && !model_->takes_cut_cells())
       throw Error(ErrorKind::kConfig, "particles.collisions",
-                  "structures need the cell-based \"dsmc\" model (the grid-free pair searches do not take cut cells)");
+                  "structures need a model that takes cut cells (\"dsmc\"; the grid-free pair searches do not yet)");
     for (const auto& d : bc_.face)
       for (const auto& f : d)
         if (f.kind == BoundaryKind::kOpen)
@@ -85,7 +95,7 @@ StreamStats Dsmc::stream(double dt) {
   // boundaries, its particles just leave for their new owner in sort(). On
   // one rank of several the stream records the cells in the rank's block and
   // lists the particles that left it.
-  const auto step = static_cast<std::uint32_t>(step_);
+  const std::uint32_t step = step_key();
   const bool split = domain_ && domain_->size() > 1;
   const StreamContext ctx{global_cells_, cells_,       domain_ ? domain_->local_box() : global_cells_.box(),
                           bc_,           rng_,         step,
@@ -120,7 +130,7 @@ void Dsmc::sort() {
 
 CollisionStats Dsmc::collide(double dt) {
   if (!model_) return {};
-  CollisionContext ctx{cells_, rng_, static_cast<std::uint32_t>(step_), dt};
+  CollisionContext ctx{cells_, rng_, step_key(), dt};
   // The grid-free models pair across periodic faces: the boundaries say which.
   for (std::size_t d = 0; d < 3; ++d) ctx.periodic[d] = bc_.face[d][0].kind == BoundaryKind::kPeriodic;
   if (domain_) {
