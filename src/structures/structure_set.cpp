@@ -365,7 +365,6 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
     return false;
   };
   if (too_fast()) return false;
-  deferred_.assign(3 * nb + np, 0.0);
   // Event kinds.
   enum Kind { kNone, kFace, kBead, kPiston, kBeadWall, kPistonWall, kBeadBead, kPistonPiston, kBeadPiston };
   double t = 0.0;
@@ -540,14 +539,7 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
           r[e] = image(c.x[e][who] - B.position[e], d);
           v[d] = c.v[e][who];
         }
-        if (frozen_) {
-          // (broken variant) the impulse is applied after the step
-          Bead ghost = B;
-          collide(ghost, r, v, m, impulse_scale_);
-          for (std::size_t d = 0; d < 3; ++d) deferred_[what * 3 + d] += ghost.velocity[d] - B.velocity[d];
-        } else {
-          collide(B, r, v, m, impulse_scale_);
-        }
+        collide(B, r, v, m, impulse_scale_);
         for (std::size_t d = 0; d < 3; ++d) c.v[d][who] = v[d];
         ++collisions;
         break;
@@ -555,13 +547,7 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
       case kPiston: {
         Piston& P = pistons_[what];
         c.x[0][who] = P.position;  // on the plane (its side is kept in c.side)
-        if (frozen_) {
-          Piston ghost = P;
-          collide(ghost, c.v[0][who], m, impulse_scale_);
-          deferred_[3 * nb + what] += ghost.velocity - P.velocity;
-        } else {
-          collide(P, c.v[0][who], m, impulse_scale_);
-        }
+        collide(P, c.v[0][who], m, impulse_scale_);
         ++collisions;
         break;
       }
@@ -603,11 +589,6 @@ bool StructureSet::process(Candidates& c, const particles::StreamContext& ctx, d
         break;
     }
     if (too_fast()) return false;
-  }
-  if (frozen_) {
-    for (std::size_t b = 0; b < nb; ++b)
-      for (std::size_t d = 0; d < 3; ++d) beads_[b].velocity[d] += deferred_[3 * b + d];
-    for (std::size_t k = 0; k < np; ++k) pistons_[k].velocity += deferred_[3 * nb + k];
   }
   // Round-off: no particle ends inside a bead or on the wrong side of a piston.
   for (std::size_t p = 0; p < n; ++p) {
@@ -655,7 +636,7 @@ void StructureSet::before_stream(particles::ParticleStore& store, const particle
   double v2max = 0.0;
   for (std::size_t i = 0; i < store.size(); ++i) {
     const double s = store.v(0)[i] * store.v(0)[i] + store.v(1)[i] * store.v(1)[i] + store.v(2)[i] * store.v(2)[i];
-    v2max = std::fmax(v2max, s);
+    v2max = s > v2max ? s : v2max;
   }
   if (ctx.domain != nullptr && ctx.domain->size() > 1) v2max = ctx.domain->comm().max(v2max);
   const double v_max = std::sqrt(v2max);

@@ -68,10 +68,6 @@ class StructureSet final : public particles::StreamHook {
   /// \brief Multiplies every particle-structure impulse (1: the elastic
   /// rule). Anything else is a deliberately broken variant for the tests.
   void set_impulse_scale(double s) { impulse_scale_ = s; }
-  /// \brief Applies the particles' impulses to the structures only at the end
-  /// of each step instead of at each event (a deliberately broken variant
-  /// for the tests: the structure's velocity is not updated during the step).
-  void set_frozen_within_step(bool on) { frozen_ = on; }
 
   /// \brief Removes the particles inside a bead, and moves a particle lying
   /// exactly on a piston's plane just off it (so every particle has a side).
@@ -131,8 +127,6 @@ class StructureSet final : public particles::StreamHook {
   std::vector<Piston> pistons_;
   EventStats stats_;
   double impulse_scale_ = 1.0;
-  std::vector<double> deferred_;  // the broken variant's velocity changes of the step
-  bool frozen_ = false;
   // Box of the last step (for minimum images).
   std::array<double, 3> lo_{}, len_{};
   std::array<bool, 3> periodic_{};
