@@ -3,7 +3,9 @@
 // mean collision times. Counters: particle-steps/s, the time per
 // particle-step of each phase (ns, thread CPU time), collisions per particle-step, and the
 // bytes held per particle (ParticleStore + the model's per-cell state).
-// BM_DsmcStep: the one-process engine (Dsmc on a grid), one rank.
+// BM_DsmcStep: the one-process engine (Dsmc on a grid), one rank; the
+// second argument 1 adds a bead (radius 2, M = 100) at the centre, so the
+// difference is the cost of the structures' events and cut cells.
 // BM_DsmcStepMpi: the MPI engine (Dsmc on a ParticleDomain) on every rank of
 // the world, the same box split by the decomposition, 10^5-10^7 particles in
 // total; the sort phase includes the migration. Per-core rate: all
@@ -21,6 +23,7 @@
 #include "fluctus/particles/dsmc.hpp"
 #include "fluctus/particles/initial_state.hpp"
 #include "fluctus/particles/ntc_hard_sphere.hpp"
+#include "fluctus/structures/structure_set.hpp"
 #include "mpi_benchmark_main.hpp"
 #include "step_phases.hpp"
 
@@ -29,25 +32,52 @@ namespace {
 using namespace fluctus;
 using namespace fluctus::particles;
 
-void BM_DsmcStep(benchmark::State& state) {
-  const auto target = static_cast<double>(state.range(0));
+// The closed box of `target` particles, settled (v_r,max, a sorted store);
+// with `bead`, a bead of radius 2 and mass 100 at its centre (the structures'
+// events and cut cells on top of the same step).
+struct Box {
+  core::Grid cells;
+  std::unique_ptr<Dsmc> dsmc;
+  std::unique_ptr<structures::StructureSet> set;
+  double dt = 0;
+};
+Box make_box(double target, bool bead) {
   constexpr double kPerCell = 10.0, kLambda = 2.0;  // Δx = 1
   // A near-cubic box of target / 10 cells.
   const int nx = static_cast<int>(std::lround(std::cbrt(target / kPerCell)));
   const int nz = static_cast<int>(std::lround(target / kPerCell / (double(nx) * nx)));
-  const core::Grid cells({nx, nx, nz}, {double(nx), double(nx), double(nz)});
+  Box b{core::Grid({nx, nx, nz}, {double(nx), double(nx), double(nz)}), nullptr, nullptr, 0};
   DsmcParams p;
   const double n_phys = 1.0 / (std::sqrt(2.0) * std::numbers::pi * kLambda);
   p.n_eff = n_phys / kPerCell;
   const core::Rng rng(1);
-  Dsmc dsmc(cells, DomainBoundaries::all(FaceBoundary::specular()), p,
-            std::make_unique<NtcHardSphere>(p, cells), rng);
+  const auto bc = DomainBoundaries::all(FaceBoundary::specular());
+  b.dsmc = std::make_unique<Dsmc>(b.cells, bc, p, std::make_unique<NtcHardSphere>(p, b.cells), rng);
   MaxwellianInit init;
   init.particles_per_cell = kPerCell;
-  init_maxwellian(dsmc.store(), cells, init, p.mass, rng);
+  init_maxwellian(b.dsmc->store(), b.cells, init, p.mass, rng);
+  if (bead) {
+    structures::Bead s;
+    s.position = {0.5 * nx + 0.1, 0.5 * nx - 0.2, 0.5 * nz + 0.3};
+    s.radius = 2.0;
+    s.mass = 100.0;
+    b.set = std::make_unique<structures::StructureSet>(std::vector<structures::Bead>{s},
+                                                       std::vector<structures::Piston>{});
+    b.set->validate(b.cells, bc);
+    b.set->exclude(b.dsmc->store(), b.cells);
+    b.dsmc->set_stream_hook(b.set.get());
+  }
   const double tau = kLambda / std::sqrt(8.0 / std::numbers::pi);
-  const double dt = 0.14 * tau;
-  for (int s = 0; s < 10; ++s) dsmc.step(dt);  // v_r,max settles, the store is sorted
+  b.dt = 0.14 * tau;
+  for (int s = 0; s < 10; ++s) b.dsmc->step(b.dt);  // v_r,max settles, the store is sorted
+  return b;
+}
+
+// range(0) particles; range(1) = 1: with a bead.
+void BM_DsmcStep(benchmark::State& state) {
+  Box box = make_box(static_cast<double>(state.range(0)), state.range(1) != 0);
+  Dsmc& dsmc = *box.dsmc;
+  const double dt = box.dt;
   bench::StepPhases t;
   for (auto _ : state) t.step(dsmc, dt);
   const double ps = static_cast<double>(dsmc.store().size()) * static_cast<double>(t.steps);
@@ -64,7 +94,13 @@ void BM_DsmcStep(benchmark::State& state) {
   state.counters["bytes/part"] = dsmc.bytes_per_particle();
 }
 
-BENCHMARK(BM_DsmcStep)->Arg(100000)->Arg(1000000)->Arg(10000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DsmcStep)
+    ->Args({100000, 0})
+    ->Args({1000000, 0})
+    ->Args({10000000, 0})
+    ->Args({1000000, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_DsmcStepMpi(benchmark::State& state) {
   const auto target = static_cast<double>(state.range(0));

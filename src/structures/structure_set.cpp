@@ -9,6 +9,7 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <utility>
 
 #include "fluctus/core/error.hpp"
 #include "fluctus/particles/particle_domain.hpp"
@@ -213,7 +214,8 @@ void StructureSet::select(const particles::ParticleStore& store, const particles
   // Sorted by the local cells: only the cells within reach of a structure or a
   // diffuse wall (reach from the fastest particle of the rank) are looked at.
   const core::Grid& lc = ctx.local_cells;
-  std::vector<char> cell_mask(static_cast<std::size_t>(lc.num_cells()), 0);
+  std::vector<char>& cell_mask = cell_mask_;  // kept between steps: no allocation once sized
+  cell_mask.assign(static_cast<std::size_t>(lc.num_cells()), 0);
   const double R = (v_max + vb) * dt * (1.0 + kSlack);
   // Marks the local cells whose global index along each d lies in [lo_d, hi_d] (periodic wrap).
   const auto mark_range = [&](std::array<double, 3> lo, std::array<double, 3> hi) {
@@ -634,9 +636,16 @@ void StructureSet::before_stream(particles::ParticleStore& store, const particle
   }
   // The fastest particle (over all ranks: the speed bound must be the same everywhere).
   double v2max = 0.0;
-  for (std::size_t i = 0; i < store.size(); ++i) {
-    const double s = store.v(0)[i] * store.v(0)[i] + store.v(1)[i] * store.v(1)[i] + store.v(2)[i] * store.v(2)[i];
-    v2max = s > v2max ? s : v2max;
+  {
+    const double* __restrict vx = std::as_const(store).v(0);
+    const double* __restrict vy = std::as_const(store).v(1);
+    const double* __restrict vz = std::as_const(store).v(2);
+    const std::size_t n = store.size();
+#pragma GCC ivdep
+    for (std::size_t i = 0; i < n; ++i) {
+      const double s = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
+      v2max = s > v2max ? s : v2max;
+    }
   }
   if (ctx.domain != nullptr && ctx.domain->size() > 1) v2max = ctx.domain->comm().max(v2max);
   const double v_max = std::sqrt(v2max);

@@ -132,6 +132,7 @@ class StructureSet final : public particles::StreamHook {
   std::array<bool, 3> periodic_{};
   // The step's candidates (set in before_stream, written back in after_stream).
   std::vector<std::uint32_t> slots_;
+  mutable std::vector<char> cell_mask_;  // select(): the local cells to look at
   Candidates cand_;
   particles::StreamStats pending_stats_;  // this rank's face events of the step
   // Cut cells of the last step.
