@@ -128,19 +128,41 @@ std::uint32_t Dsmc::step_key() const {
   return static_cast<std::uint32_t>(step_);
 }
 
+void Dsmc::set_stream_hook(StreamHook* hook) {
+  if (hook != nullptr) {
+    if (model_ && !model_->takes_cut_cells())
+      throw Error(ErrorKind::kConfig, "particles.collisions",
+                  "structures need a model that takes cut cells (\"dsmc\"; the grid-free pair searches do not yet)");
+    for (const auto& d : bc_.face)
+      for (const auto& f : d)
+        if (f.kind == BoundaryKind::kOpen)
+          throw Error(ErrorKind::kConfig, "particles.boundary", "structures need a closed or periodic box (no open face)");
+  }
+  hook_ = hook;
+}
+
 StreamStats Dsmc::stream(double dt) {
   // The whole box's faces: a rank's block faces inside the domain are not
   // boundaries, its particles just leave for their new owner in sort(). On
   // one rank of several the stream records the cells in the rank's block and
   // lists the particles that left it.
   const std::uint32_t step = step_key();
-  if (domain_ && domain_->size() > 1) {
+  const bool split = domain_ && domain_->size() > 1;
+  const StreamContext ctx{global_cells_, cells_,       domain_ ? domain_->block() : global_cells_.box(),
+                          bc_,           rng_,         step,
+                          dt,            params_.mass, tally_,
+                          domain_.get(), split ? &leavers_ : nullptr};
+  if (hook_ != nullptr) hook_->before_stream(store_, ctx);
+  StreamStats s;
+  if (split) {
     const OwnedCells owned{domain_->block(), &leavers_};
-    const StreamStats s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
+    s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_, &owned);
     leavers_listed_ = true;
-    return s;
+  } else {
+    s = particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_);
   }
-  return particles::stream(store_, global_cells_, bc_, dt, params_.mass, rng_, step, tally_);
+  if (hook_ != nullptr) hook_->after_stream(store_, ctx, s);
+  return s;
 }
 
 void Dsmc::sort() {
@@ -168,6 +190,7 @@ CollisionStats Dsmc::collide(double dt) {
     ctx.global_cells = domain_->global_cells().cells();
     ctx.domain = domain_.get();
   }
+  if (hook_ != nullptr) ctx.cuts = hook_->cut_cells();
   const CollisionStats s = model_->collide(store_, ctx);
   total_.candidates += s.candidates;
   total_.collisions += s.collisions;

@@ -10,3 +10,4 @@ fluctus_add_test(test_llns_staggered_mpi SOURCES test_llns_staggered_mpi.cpp LAB
 fluctus_add_test(test_mpi_idsmc SOURCES test_idsmc_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_particle_region SOURCES test_particle_region_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_correlator SOURCES test_correlator_mpi.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_structures SOURCES test_structures_mpi.cpp LABELS mpi RANKS 1 2 4)

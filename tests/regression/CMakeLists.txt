@@ -79,3 +79,5 @@ foreach(kind Dense DenseGammaTimes08Fails Dilute DiluteGammaTimes08Fails)
 endforeach()
 # The multi-tau correlator on an exactly sampled Ornstein–Uhlenbeck process (C, MSD, ∫C, error bars; broken variants).
 fluctus_add_test(test_multi_tau_ou SOURCES test_multi_tau_ou.cpp LABELS regression)
+fluctus_add_test(test_structures_conservation SOURCES test_structures_conservation.cpp LABELS regression)
+fluctus_add_test(test_structures_brownian SOURCES test_structures_brownian.cpp LABELS regression)
