@@ -32,6 +32,7 @@ add_library(fluctus
   core/grid.cpp
   core/huge_pages.cpp
   core/log.cpp
+  core/poisson.cpp
   core/rng.cpp
   core/timers.cpp
   core/units.cpp
@@ -48,6 +49,7 @@ add_library(fluctus
   particles/face_tally.cpp particles/face_source.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
+  coupling/reservoir.cpp
   sim/registry.cpp
   sim/simulation.cpp
   sim/noise_probe.cpp

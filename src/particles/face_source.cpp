@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "fluctus/core/error.hpp"
+#include "fluctus/core/poisson.hpp"
 
 namespace fluctus::particles {
 
@@ -129,27 +130,7 @@ std::size_t FaceSource::inject(ParticleStore& store, double dt, std::uint32_t st
                 std::string("a source on the ") + (params_.side == 0 ? "low" : "high") + " face of " +
                     "xyz"[params_.axis] + ", which is periodic: particles would enter the box twice "
                     "(make the face open or a wall)");
-  // Poisson count by inversion, in chunks of mean <= 500 (a sum of Poissons
-  // is Poisson) so that e^{−mean} never underflows.
-  std::uint64_t count = 0;
-  {
-    double remaining = rate_ * dt;
-    std::uint32_t index = 0;
-    while (remaining > 0.0) {
-      const double mu = std::min(remaining, 500.0);
-      remaining -= mu;
-      const double u = rng.uniform(kP, key, step, 0, index++);
-      double p = std::exp(-mu), cdf = p;
-      std::uint64_t k = 0;
-      const double k_max = mu + 40.0 * std::sqrt(mu) + 40.0;  // round-off guard far in the tail
-      while (u > cdf && static_cast<double>(k) < k_max) {
-        ++k;
-        p *= mu / static_cast<double>(k);
-        cdf += p;
-      }
-      count += k;
-    }
-  }
+  const std::uint64_t count = core::poisson(rng, kP, key, step, 0, rate_ * dt);
   if (count >= (std::uint64_t{1} << 24))
     throw Error(ErrorKind::kRuntime, "particles.source", "more than 2^24 particles in one step through one source");
 

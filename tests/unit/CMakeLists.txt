@@ -22,3 +22,4 @@ fluctus_add_test(test_particles_chapman_enskog SOURCES particles/test_chapman_en
 fluctus_add_test(test_sim_particles SOURCES sim/test_particles_component.cpp LABELS unit)
 fluctus_add_test(test_particles_grid_free SOURCES particles/test_grid_free_collisions.cpp LABELS unit)
 fluctus_add_test(test_analysis_hnc SOURCES analysis/test_hnc.cpp LABELS unit)
+fluctus_add_test(test_coupling_reservoir SOURCES coupling/test_reservoir.cpp LABELS unit)
