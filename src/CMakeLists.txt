@@ -49,6 +49,7 @@ add_library(fluctus
   particles/face_tally.cpp particles/face_source.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
+  coupling/conservation.cpp
   coupling/reservoir.cpp
   sim/registry.cpp
   sim/simulation.cpp

@@ -23,3 +23,4 @@ fluctus_add_test(test_sim_particles SOURCES sim/test_particles_component.cpp LAB
 fluctus_add_test(test_particles_grid_free SOURCES particles/test_grid_free_collisions.cpp LABELS unit)
 fluctus_add_test(test_analysis_hnc SOURCES analysis/test_hnc.cpp LABELS unit)
 fluctus_add_test(test_coupling_reservoir SOURCES coupling/test_reservoir.cpp LABELS unit)
+fluctus_add_test(test_coupling_conservation SOURCES coupling/test_conservation.cpp LABELS unit)
