@@ -55,6 +55,7 @@ add_library(fluctus
   sim/simulation.cpp
   sim/noise_probe.cpp
   sim/continuum.cpp
+  sim/continuum_deck.cpp
   sim/structure_factor_probe.cpp
   sim/particles.cpp
 )
