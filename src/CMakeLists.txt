@@ -50,6 +50,7 @@ add_library(fluctus
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
   coupling/conservation.cpp
+  coupling/hybrid_params.cpp
   coupling/reservoir.cpp
   sim/registry.cpp
   sim/simulation.cpp

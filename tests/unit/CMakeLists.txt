@@ -24,3 +24,4 @@ fluctus_add_test(test_particles_grid_free SOURCES particles/test_grid_free_colli
 fluctus_add_test(test_analysis_hnc SOURCES analysis/test_hnc.cpp LABELS unit)
 fluctus_add_test(test_coupling_reservoir SOURCES coupling/test_reservoir.cpp LABELS unit)
 fluctus_add_test(test_coupling_conservation SOURCES coupling/test_conservation.cpp LABELS unit)
+fluctus_add_test(test_coupling_hybrid_params SOURCES coupling/test_hybrid_params.cpp LABELS unit)
