@@ -58,6 +58,8 @@ add_library(fluctus
   sim/continuum.cpp
   sim/continuum_deck.cpp
   sim/structure_factor_probe.cpp
+  sim/particles_deck.cpp
+  sim/particle_engine.cpp
   sim/particles.cpp
 )
 add_library(fluctus::fluctus ALIAS fluctus)
