@@ -57,6 +57,7 @@ add_library(fluctus
   sim/noise_probe.cpp
   sim/continuum.cpp
   sim/continuum_deck.cpp
+  sim/hybrid_deck.cpp
   sim/structure_factor_probe.cpp
   sim/particles_deck.cpp
   sim/particle_engine.cpp
