@@ -52,6 +52,7 @@ add_library(fluctus
   particles/face_tally.cpp particles/face_source.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
+  coupling/amar_coupler.cpp
   coupling/conservation.cpp
   coupling/hybrid_params.cpp
   coupling/reservoir.cpp
@@ -60,6 +61,7 @@ add_library(fluctus
   sim/noise_probe.cpp
   sim/continuum.cpp
   sim/continuum_deck.cpp
+  sim/hybrid.cpp
   sim/hybrid_deck.cpp
   sim/structure_factor_probe.cpp
   sim/particles_deck.cpp

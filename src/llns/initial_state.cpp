@@ -18,11 +18,12 @@ void initialise_state(core::Field& U, const core::Decomposition& dec, const Idea
   const double dV = g.cell_volume(), cv = gas.cv();
   const double rho0 = init.rho0, T0 = init.T0;
   // Equilibrium standard deviations per cell (PHYSICS.md §2.5).
-  const double s_rho = std::sqrt(rho0 * gas.mass / dV), s_v = std::sqrt(T0 / (rho0 * dV)),
-               s_T = std::sqrt(T0 * T0 / (rho0 * cv * dV));
+  const double f = init.fluctuation_scale;
+  const double s_rho = f * std::sqrt(rho0 * gas.mass / dV), s_v = f * std::sqrt(T0 / (rho0 * dV)),
+               s_T = f * std::sqrt(T0 * T0 / (rho0 * cv * dV));
   const double cs = gas.sound_speed(T0);
   const bool conc = U.num_components() > kRhoC;
-  const double c0 = init.concentration, s_c = std::sqrt(gas.mass * c0 * (1 - c0) / (rho0 * dV));
+  const double c0 = init.concentration, s_c = f * std::sqrt(gas.mass * c0 * (1 - c0) / (rho0 * dV));
   const bool equilibrium = init.kind == "equilibrium";
   auto normal = [&](int I, int J, int K, std::uint32_t m) {
     const auto id = static_cast<std::uint64_t>(g.cell_id(I, J, K));

@@ -135,6 +135,7 @@ HybridDeck read_hybrid_keys(const core::Config& c, const core::Decomposition& de
   }
   lp.gas = out;
   lp.noise_scale = deck.gas.noise_scale;
+  deck.continuum.init.fluctuation_scale = deck.gas.noise_scale;
 
   // Where the patch touches a wall, the particles must meet the continuum's wall.
   for (int d = 0; d < 3; ++d)

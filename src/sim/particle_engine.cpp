@@ -84,10 +84,13 @@ double ParticleEngine::suggested_dt() const {
   return particles::hard_sphere_time_step(n, k_B_T, m, d * d, params_.dt_over_tau);
 }
 
-void ParticleEngine::advance(std::uint64_t key, double dt) {
+void ParticleEngine::advance(std::uint64_t key, double dt) { advance(key, dt, {}); }
+
+void ParticleEngine::advance(std::uint64_t key, double dt, const std::function<void()>& after_stream) {
   dsmc_->set_step_count(key);
   const auto t0 = std::chrono::steady_clock::now();
   (void)dsmc_->stream(dt);
+  if (after_stream) after_stream();
   const auto t1 = std::chrono::steady_clock::now();
   dsmc_->sort();
   const auto t2 = std::chrono::steady_clock::now();

@@ -1,6 +1,7 @@
 #include "fluctus/core/error.hpp"
 #include "fluctus/sim/component.hpp"
 #include "fluctus/sim/continuum.hpp"
+#include "fluctus/sim/hybrid.hpp"
 #include "fluctus/sim/noise_probe.hpp"
 #include "fluctus/sim/particles.hpp"
 #include "fluctus/sim/structure_factor_probe.hpp"
@@ -23,6 +24,7 @@ void register_builtin_components(Registry& registry) {
   registry.add(Continuum::type());
   registry.add(StructureFactorProbe::type());
   registry.add(Particles::type());
+  registry.add(Hybrid::type());
 }
 
 Registry builtin_registry() {

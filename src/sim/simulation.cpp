@@ -208,8 +208,13 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
     deck_.fail("units.mass_SI", "give all three of units.mass_SI, units.length_SI, units.temperature_SI, or none");
 
   const ComponentContext ctx{deck_, *decomposition_, rng_, units_, log_, timers_, &components_};
+  std::vector<std::string> absorbed;  // sections another present component reads as its own
   for (const std::string& section : deck_.sections())
-    if (const ComponentType* t = registry.find(section)) components_.push_back(t->make(ctx));
+    if (const ComponentType* t = registry.find(section)) absorbed.insert(absorbed.end(), t->absorbs.begin(), t->absorbs.end());
+  for (const std::string& section : deck_.sections())
+    if (const ComponentType* t = registry.find(section);
+        t != nullptr && std::find(absorbed.begin(), absorbed.end(), section) == absorbed.end())
+      components_.push_back(t->make(ctx));
   if (components_.empty()) {
     std::string known;
     for (const auto& t : registry.types()) known += (known.empty() ? "" : ", ") + t.name;

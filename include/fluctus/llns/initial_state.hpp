@@ -22,6 +22,9 @@ struct ContinuumInit {
   std::array<int, 3> mode{1, 0, 0};           ///< wave mode numbers
   double cfl = 0.0;                           ///< > 0: dt = cfl × stable step (run.dt = 0)
   double concentration = 0.5;                 ///< initial (mean) c, when the state carries ρc (1)
+  /// \brief Multiplies the equilibrium standard deviations: sqrt(N_ef) in a
+  /// hybrid whose simulation particles stand for N_ef molecules each (its noise_scale).
+  double fluctuation_scale = 1.0;
 };
 
 /// \brief Fills U with the initial state: uniform, a small-amplitude plane

@@ -91,6 +91,10 @@ struct ComponentType {
   std::string doc;   ///< one sentence for the reference docs
   std::function<void(core::Schema&)> declare;  ///< declares the section and its keys
   std::function<std::unique_ptr<Component>(const ComponentContext&)> make;
+  /// \brief Deck sections this component reads as its own parts (the hybrid's
+  /// [continuum] and [particles]): when its section is present, the Simulation
+  /// builds no component of their own for them.
+  std::vector<std::string> absorbs{};
 };
 
 /// \brief The component types a Simulation can build, selected by deck section.

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -51,6 +52,10 @@ class ParticleEngine {
   /// migration), collide, each timed; its random numbers keyed by `key`.
   /// Collective.
   void advance(std::uint64_t key, double dt);
+  /// \brief advance() with `after_stream` called between the stream and the
+  /// sort (once per step, on every rank): where the hybrid counts the crossings
+  /// of its patch boundary before the particles are reordered or migrated.
+  void advance(std::uint64_t key, double dt, const std::function<void()>& after_stream);
   /// \brief Adds the current state's sample to the running sums (one more sample).
   void accumulate();
 
