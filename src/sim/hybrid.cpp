@@ -161,7 +161,7 @@ void Hybrid::advance(std::int64_t step, double time, double dt) {
   // 3. The patch cells are the particles'; 4. the reflux U ← U − Φ_H + Φ_p.
   coupling::overwrite_patch(U, sums_, deck_.hybrid.patch);
   const llns::FluxRegister& reg = continuum_->solver().flux_register();
-  coupler_->reflux(reg, U);
+  if (deck_.hybrid.reflux) coupler_->reflux(reg, U);
   inflow_ = {};
   const std::vector<double>& phi = coupler_->particle_fluxes();
   const auto K6 = static_cast<std::size_t>(llns::FluxRegister::kMaxComp);

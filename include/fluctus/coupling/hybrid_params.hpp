@@ -26,6 +26,9 @@ struct HybridParams {
   ReservoirGradients gradients = ReservoirGradients::kMean;
   /// \brief e-folding time of the running mean (continuum steps), for kMean.
   double mean_steps = 100.0;
+  /// \brief false: skip the reflux (step 4), so the continuum keeps Φ_H — a
+  /// deliberately broken variant for the conservation test; not a deck key.
+  bool reflux = true;
 };
 
 /// \brief The continuum gas a particle fluid needs, and what the reservoir puts in Γ.
