@@ -7,3 +7,4 @@ fluctus_add_test(test_mpi_structure_factor SOURCES test_structure_factor_mpi.cpp
 fluctus_add_test(test_mpi_dsmc SOURCES test_dsmc_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_llns_staggered_mpi SOURCES test_llns_staggered_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_idsmc SOURCES test_idsmc_mpi.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_hybrid SOURCES test_hybrid_mpi.cpp LABELS mpi RANKS 1 2 4)
