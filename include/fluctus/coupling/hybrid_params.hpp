@@ -48,7 +48,7 @@ struct ConsistentGas {
 };
 
 /// \brief The continuum gas of the collision model `model` with parameters `p`:
-/// "dsmc", the hard-sphere ideal gas of diameter d (PHYSICS: η, κ of the first
+/// "dsmc", the hard-sphere ideal gas of diameter d (η, κ of the first
 /// Sonine correction), in Γ the same η, κ (all kinetic).
 /// \throws Error (kConfig, where "particles.collision_model") for "shsd" (its
 /// equation of state is not the continuum's ideal gas), "idsmc" (its

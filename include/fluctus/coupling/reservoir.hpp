@@ -57,7 +57,7 @@ struct CellGas {
 /// non-periodic domain faces, wrapped through periodic ones. fill() appends,
 /// for each shell cell this rank owns, a Poisson number of simulation
 /// particles with mean n V/N_ef at uniform positions in the cell, with
-/// velocities from the Chapman–Enskog distribution (PHYSICS.md §3.4 in
+/// velocities from the Chapman–Enskog distribution (Garcia & Alder 1998;
 /// docs/theory.md) of the cell's state at the middle of substep k of K,
 /// U = (1 − θ) Uⁿ + θ Uⁿ⁺¹ with θ = (k + 1/2)/K, piecewise constant in space.
 /// q and τ come from the gradients of a separate field pair (Gⁿ, Gⁿ⁺¹,
