@@ -164,7 +164,7 @@ TEST(Simulation, DeckErrorsNameTheKey) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::kConfig);
-    EXPECT_EQ(std::string(e.what()), "test.toml: the deck names no component to run (add one of the sections: noise_probe, continuum, structure_factor, particles)");
+    EXPECT_EQ(std::string(e.what()), "test.toml: the deck names no component to run (add one of the sections: noise_probe, continuum, structure_factor, particles, hybrid)");
   }
   try {
     make("[run]\nsteps = 1\ndt = 1.0\n[grid]\ncells = [8, 8, 1]\nlength = [1.0, 1.0, 1.0]\nranks = [3, 1, 1]\n"
