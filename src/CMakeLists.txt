@@ -34,6 +34,7 @@ add_library(fluctus
   core/grid.cpp
   core/huge_pages.cpp
   core/log.cpp
+  core/poisson.cpp
   core/rng.cpp
   core/timers.cpp
   core/units.cpp
@@ -53,10 +54,17 @@ add_library(fluctus
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
   structures/bead.cpp structures/piston.cpp structures/structure_set.cpp
+  coupling/amar_coupler.cpp
+  coupling/conservation.cpp
+  coupling/hybrid_params.cpp
+  coupling/reservoir.cpp
   sim/registry.cpp
   sim/simulation.cpp
   sim/noise_probe.cpp
   sim/continuum.cpp
+  sim/continuum_deck.cpp
+  sim/hybrid.cpp
+  sim/hybrid_deck.cpp
   sim/structure_factor_probe.cpp
   sim/correlator_probe.cpp
   sim/probe_support.cpp

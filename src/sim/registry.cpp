@@ -2,6 +2,7 @@
 #include "fluctus/sim/component.hpp"
 #include "fluctus/sim/continuum.hpp"
 #include "fluctus/sim/correlator_probe.hpp"
+#include "fluctus/sim/hybrid.hpp"
 #include "fluctus/sim/noise_probe.hpp"
 #include "fluctus/sim/particles.hpp"
 #include "fluctus/sim/structure_factor_probe.hpp"
@@ -25,6 +26,7 @@ void register_builtin_components(Registry& registry) {
   registry.add(StructureFactorProbe::type());
   registry.add(Particles::type());
   registry.add(CorrelatorProbe::type());
+  registry.add(Hybrid::type());
 }
 
 Registry builtin_registry() {

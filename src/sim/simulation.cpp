@@ -300,10 +300,14 @@ Simulation::Simulation(core::Config deck, core::Comm comm, const Registry& regis
   });
 
   const ComponentContext ctx{deck_, *decomposition_, rng_, units_, log_, timers_, &components_};
+  std::vector<std::string> absorbed;  // sections another present component reads as its own
+  for (const std::string& section : deck_.sections())
+    if (const ComponentType* t = registry.find(section)) absorbed.insert(absorbed.end(), t->absorbs.begin(), t->absorbs.end());
   // A component may find a fault on some ranks only (its block, its memory):
   // every rank learns it before the next component's collective calls.
   for (const std::string& section : deck_.sections())
-    if (const ComponentType* t = registry.find(section))
+    if (const ComponentType* t = registry.find(section);
+        t != nullptr && std::find(absorbed.begin(), absorbed.end(), section) == absorbed.end())
       decomposition_->comm().agree([&] { components_.push_back(t->make(ctx)); });
   if (components_.empty()) {
     std::string known;

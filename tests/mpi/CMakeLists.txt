@@ -11,3 +11,4 @@ fluctus_add_test(test_mpi_idsmc SOURCES test_idsmc_mpi.cpp LABELS mpi RANKS 1 2 
 fluctus_add_test(test_mpi_particle_region SOURCES test_particle_region_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_correlator SOURCES test_correlator_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_structures SOURCES test_structures_mpi.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_hybrid SOURCES test_hybrid_mpi.cpp LABELS mpi RANKS 1 2 4)

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,6 +58,10 @@ class ParticleEngine {
   /// \brief Moves the particle region by whole hydro cells (particles::Dsmc::shift_region);
   /// returns the particles removed on this rank. Collective.
   std::size_t shift_region(const std::array<int, 3>& hydro_cells);
+  /// \brief advance() with `after_stream` called between the stream and the
+  /// sort (once per step, on every rank): where the hybrid counts the crossings
+  /// of its patch boundary before the particles are reordered or migrated.
+  void advance(std::uint64_t key, double dt, const std::function<void()>& after_stream);
   /// \brief Adds the current state's sample to the running sums (one more sample).
   void accumulate();
 
