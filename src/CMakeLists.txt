@@ -25,6 +25,7 @@ add_library(fluctus
   analysis/structure_factor.cpp
   analysis/dynamic_structure_factor.cpp
   analysis/hnc.cpp
+  analysis/multi_tau_correlator.cpp
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
@@ -33,6 +34,7 @@ add_library(fluctus
   core/grid.cpp
   core/huge_pages.cpp
   core/log.cpp
+  core/poisson.cpp
   core/rng.cpp
   core/timers.cpp
   core/units.cpp
@@ -51,11 +53,21 @@ add_library(fluctus
   particles/face_tally.cpp particles/face_source.cpp particles/stress_sampler.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
+  structures/bead.cpp structures/piston.cpp structures/structure_set.cpp
+  coupling/amar_coupler.cpp
+  coupling/conservation.cpp
+  coupling/hybrid_params.cpp
+  coupling/reservoir.cpp
   sim/registry.cpp
   sim/simulation.cpp
   sim/noise_probe.cpp
   sim/continuum.cpp
+  sim/continuum_deck.cpp
+  sim/hybrid.cpp
+  sim/hybrid_deck.cpp
   sim/structure_factor_probe.cpp
+  sim/correlator_probe.cpp
+  sim/probe_support.cpp
   sim/particles_deck.cpp
   sim/particle_engine.cpp
   sim/particles.cpp

@@ -45,7 +45,7 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
       phases_{timers.phase(phase_prefix + ".stream"), timers.phase(phase_prefix + ".sort"),
               timers.phase(phase_prefix + ".collide")},
       params_(params),
-      domain_(dec, params.refinement),
+      domain_(dec, params.refinement, params.region),
       rng_(seed),
       now_(dec.make_field(particles::hydro_species_component_names(), 0)),
       sum_(dec.make_field(particles::hydro_species_component_names(), 0)) {
@@ -54,7 +54,8 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
     model = particle_collision_models().create(params_.collision_model, params_.dsmc, domain_.local_cells());
     // Checked here, not at the first step (throws kConfig).
     std::array<bool, 3> periodic{};
-    for (std::size_t d = 0; d < 3; ++d) periodic[d] = bc.face[d][0].kind == particles::BoundaryKind::kPeriodic;
+    const particles::DomainBoundaries faces = domain_.region_boundaries(bc);  // the region's
+    for (std::size_t d = 0; d < 3; ++d) periodic[d] = faces.face[d][0].kind == particles::BoundaryKind::kPeriodic;
     model->check_geometry(domain_, periodic);
     if (model->one_molecule_per_particle() && std::fabs(params_.dsmc.n_eff - 1.0) > 1e-9)
       throw Error(ErrorKind::kConfig, "particles.particles_per_cell",
@@ -85,7 +86,7 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
   const auto r = static_cast<std::uint64_t>(domain_.rank()), P = static_cast<std::uint64_t>(domain_.size());
   const auto slice = [N, P](std::uint64_t q) { return N / P * q + std::min(q, N % P); };
   const std::uint64_t begin = slice(r), end = slice(r + 1);
-  particles::init_gas(dsmc_->store(), domain_.global_cells(), params_.init, params_.dsmc.mass, rng_, begin, end);
+  particles::init_gas(dsmc_->store(), domain_.region_cells(), params_.init, params_.dsmc.mass, rng_, begin, end);
   dsmc_->sort();
 }
 
@@ -100,11 +101,14 @@ double ParticleEngine::suggested_dt() const {
   return particles::hard_sphere_time_step(n, k_B_T, m, d * d, params_.dt_over_tau);
 }
 
-void ParticleEngine::advance(std::uint64_t key, double dt) {
+void ParticleEngine::advance(std::uint64_t key, double dt) { advance(key, dt, {}); }
+
+void ParticleEngine::advance(std::uint64_t key, double dt, const std::function<void()>& after_stream) {
   dsmc_->set_step_count(key);
   if (tally_) tally_->reset();
   const auto t0 = std::chrono::steady_clock::now();
   (void)dsmc_->stream(dt);
+  if (after_stream) after_stream();
   const auto t1 = std::chrono::steady_clock::now();
   dsmc_->sort();
   if (stress_) stress_->pre_collision(dsmc_->store());
@@ -130,6 +134,12 @@ void ParticleEngine::advance(std::uint64_t key, double dt) {
   now_valid_ = false;
 }
 
+std::size_t ParticleEngine::shift_region(const std::array<int, 3>& hydro_cells) {
+  const std::size_t removed = dsmc_->shift_region(hydro_cells);
+  now_valid_ = false;
+  return removed;
+}
+
 void ParticleEngine::accumulate() {
   sample_now();
   for (int c = 0; c < sum_.num_components(); ++c) {
@@ -143,8 +153,17 @@ void ParticleEngine::accumulate() {
 
 void ParticleEngine::sample_now() const {
   if (now_valid_) return;
-  particles::sample_onto_hydro(dsmc_->store(), dsmc_->cells(), domain_.refinement(), params_.dsmc.mass,
-                               params_.dsmc.n_eff, now_);
+  if (dsmc_->domain()->empty()) {
+    now_.fill(0.0);
+  } else {
+    // The particle block's first hydro cell in the field's local indices.
+    const core::Box& pb = dsmc_->domain()->local_box();
+    const core::Box& hb = dec_->local_box();
+    std::array<int, 3> offset{};
+    for (std::size_t u = 0; u < 3; ++u) offset[u] = pb.lo[u] / dsmc_->domain()->refinement()[u] - hb.lo[u];
+    particles::sample_onto_hydro(dsmc_->store(), dsmc_->cells(), dsmc_->domain()->refinement(), params_.dsmc.mass,
+                                 params_.dsmc.n_eff, now_, offset);
+  }
   now_valid_ = true;
 }
 
@@ -209,6 +228,11 @@ void ParticleEngine::write_particles(io::H5File& file, const std::string& group)
 
 void ParticleEngine::save(io::H5File& file, const std::string& group) const {
   file.create_group(group);
+  // A region other than the whole grid (moved or not): lo and n in hydro cells.
+  if (const particles::ParticleDomain& dom = *dsmc_->domain(); !dom.whole_grid()) {
+    const core::Box& r = dom.region();
+    file.write_attribute(group, "region", std::vector<std::int64_t>{r.lo[0], r.lo[1], r.lo[2], r.n[0], r.n[1], r.n[2]});
+  }
   write_store(file, group + "/store", dsmc_->store());
   file.write_attribute(group, "samples", samples_);
   // Collision totals: global sums (a restart on another rank count gives them to rank 0).
@@ -230,10 +254,24 @@ void ParticleEngine::save(io::H5File& file, const std::string& group) const {
     file.write_attribute(group, "stress_samples", stress_->samples());
   }
   // Per-cell model state (NTC: v_r,max and the candidate remainder), keyed by global cell id.
-  if (const particles::CollisionModel* model = dsmc_->model()) model->save(file, group, domain_);
+  if (const particles::CollisionModel* model = dsmc_->model()) model->save(file, group, *dsmc_->domain());
 }
 
 void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
+  // The region where the checkpoint had it (the engine's may have been moved since).
+  const particles::ParticleDomain& dom = *dsmc_->domain();
+  const bool has_region = file.has_attribute(group, "region");
+  if (has_region || !dom.whole_grid()) {
+    const std::vector<std::int64_t> r =
+        has_region ? file.read_attribute_ints(group, "region") : std::vector<std::int64_t>{};
+    const core::Box& now = dom.region();
+    if (r.size() != 6 || r[3] != now.n[0] || r[4] != now.n[1] || r[5] != now.n[2])
+      throw Error(ErrorKind::kConfig, file.path(),
+                  "cannot restart: the checkpoint's particle region is not a shift of this run's");
+    const std::array<int, 3> by{static_cast<int>(r[0]) - now.lo[0], static_cast<int>(r[1]) - now.lo[1],
+                                static_cast<int>(r[2]) - now.lo[2]};
+    if (by != std::array<int, 3>{0, 0, 0}) (void)dsmc_->shift_region(by);
+  }
   // Whole arrays on every rank, this rank's slice into the store, then the
   // migration sends each particle to its owner: any rank count can restart.
   const std::string g = group + "/store";
@@ -244,7 +282,8 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   const std::size_t N = id.size();
   for (const auto& v : a)
     if (v.size() != N) throw Error(ErrorKind::kIo, file.path(), "particle arrays of different lengths in " + g);
-  const auto r = static_cast<std::size_t>(domain_.rank()), P = static_cast<std::size_t>(domain_.size());
+  const auto r = static_cast<std::size_t>(dsmc_->domain()->rank());
+  const auto P = static_cast<std::size_t>(dsmc_->domain()->size());
   const std::size_t b = N * r / P, e = N * (r + 1) / P;
   particles::ParticleStore& s = dsmc_->store();
   s.resize(e - b);
@@ -259,7 +298,7 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   dsmc_->sort();
   samples_ = file.read_attribute_int(group, "samples");
   particles::CollisionStats tot;
-  if (domain_.rank() == 0) {
+  if (dsmc_->domain()->rank() == 0) {
     tot.collisions = static_cast<std::uint64_t>(file.read_attribute_int(group, "collisions"));
     tot.candidates = static_cast<std::uint64_t>(file.read_attribute_int(group, "candidates"));
   }
@@ -267,6 +306,7 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
   for (int c = 0; c < sum_.num_components(); ++c)
     file.read_field(group + "/sum_" + particles::hydro_species_component_names()[static_cast<std::size_t>(c)], sum_, c,
                     *dec_);
+  if (particles::CollisionModel* model = dsmc_->model()) model->restore(file, group, *dsmc_->domain());
   if (tally_) {
     if (!file.has_attribute(group, "tally_time"))
       throw Error(ErrorKind::kConfig, file.path(), "cannot restart: the checkpoint has no face tallies (particles.tally_axis was none)");
@@ -283,7 +323,6 @@ void ParticleEngine::restore(const io::H5File& file, const std::string& group) {
     for (int c = 0; c < s.num_components(); ++c) file.read_field(group + "/stress_sum_" + s.names()[static_cast<std::size_t>(c)], s, c, *dec_);
     stress_->set_samples(file.read_attribute_int(group, "stress_samples"));
   }
-  if (particles::CollisionModel* model = dsmc_->model()) model->restore(file, group, domain_);
   now_valid_ = false;
 }
 

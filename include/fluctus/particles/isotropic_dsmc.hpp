@@ -10,6 +10,7 @@
 #include "fluctus/core/grid.hpp"
 #include "fluctus/particles/cell_list.hpp"
 #include "fluctus/particles/collision_model.hpp"
+#include "fluctus/particles/particle_domain.hpp"
 #include "fluctus/particles/stress_sampler.hpp"
 
 namespace fluctus::particles {
@@ -38,6 +39,7 @@ class PairListCache {
   std::array<bool, 3> periodic_{};
   std::array<int, 3> cells_{};
   std::array<double, 3> origin_{}, length_{};
+  core::Box region_{};  // the domain's region the list was made for
 };
 
 /// \brief What the two grid-free models share: the parameters, the rate
@@ -48,18 +50,19 @@ class GridFreeModel : public CollisionModel {
   [[nodiscard]] std::size_t bytes_per_cell() const override { return 0; }
   [[nodiscard]] const CollisionVirial* last_virial() const override { return &last_; }
   [[nodiscard]] const CollisionVirial* virial_totals() const override { return &total_; }
-  bool record_cell_virial(CellVirial* cells) override {
-    cell_virial_ = cells;
-    return true;
-  }
   /// \brief Pairs collide at χ times the hard-sphere rate of their diameter D
   /// (both models: n π D² χ ⟨v_r⟩ per particle), so σ² = χ D² (D² for χ = 0).
   [[nodiscard]] double suggested_dt(double number_density, double k_B_T, double dt_over_tau) const override;
   /// \brief True: pairs collide by their real distance.
   [[nodiscard]] bool one_molecule_per_particle() const override { return true; }
   /// \brief Builds the CellList of the domain once (periodic lengths ≥ 2 D,
-  /// rank blocks that are unions of the pair search cells).
+  /// rank blocks that are unions of the pair search cells; a region made of
+  /// whole rank blocks, ParticleDomain::region_of_whole_blocks).
   void check_geometry(const ParticleDomain& domain, const std::array<bool, 3>& periodic) const override;
+  bool record_cell_virial(CellVirial* cells) override {
+    cell_virial_ = cells;
+    return true;
+  }
   /// \brief The pair search, nullptr before the first sweep.
   [[nodiscard]] const CellList* cell_list() const { return pairs_.list(); }
 
@@ -93,6 +96,13 @@ class GridFreeModel : public CollisionModel {
 
 template <class F>
 CollisionStats GridFreeModel::sweep(ParticleStore& store, const CollisionContext& ctx, F&& collide_pair) {
+  // A rank without particle cells has no pairs and no ghost links (its
+  // neighbours' links stay inside the region: check_geometry).
+  if (ctx.domain != nullptr && ctx.domain->empty()) {
+    last_ = CollisionVirial{{}, ctx.dt, 1};  // (its time as on every rank: sum_over_ranks)
+    total_.add(last_);
+    return {};
+  }
   CellList& list = pairs_.get(ctx, name());
   list.build(store);
   const Pairs p{list.v(0), list.v(1), list.v(2), list.id(), gamma_ * ctx.dt};

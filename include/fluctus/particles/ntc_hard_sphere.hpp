@@ -22,6 +22,10 @@ namespace fluctus::particles {
 /// isotropically (scatter_isotropic). v_r,max is kept per cell and raised to
 /// any candidate's v_r that exceeds it (before the acceptance test).
 ///
+/// Cut cells (CollisionContext::cuts, docs/theory.md "Cut cells"): M_c uses
+/// the free volume; a cell split by a plane takes each side as a cell of its
+/// own (no pair across it).
+///
 /// Pairs are drawn by rank among the cell's ids (ParticleStore::cell_id_order), and every
 /// random number is keyed by (seed, RngPurpose::kCollision, global cell id,
 /// step): candidate k uses Philox blocks 2k (two 32-bit words pick i and j, two
@@ -33,6 +37,7 @@ class NtcHardSphere final : public CollisionModel {
   NtcHardSphere(const DsmcParams& params, const core::Grid& cells);
 
   [[nodiscard]] std::string name() const override { return "dsmc"; }
+  [[nodiscard]] bool takes_cut_cells() const override { return true; }
   CollisionStats collide(ParticleStore& store, const CollisionContext& ctx) override;
   [[nodiscard]] std::size_t bytes_per_cell() const override { return 2 * sizeof(double); }
   [[nodiscard]] std::size_t scratch_bytes() const override;
@@ -48,14 +53,22 @@ class NtcHardSphere final : public CollisionModel {
   /// \brief Datasets cell_id, vr_max and remainder under `group` (gathered in rank order).
   void save(io::H5File& file, const std::string& group, const ParticleDomain& domain) const override;
   void restore(const io::H5File& file, const std::string& group, const ParticleDomain& domain) override;
+  /// \brief v_r,max and remainders follow their cells; a new cell starts at
+  /// DsmcParams::vr_max_init with no remainder.
+  void remap_cells(const core::Grid& cells, const std::vector<std::int64_t>& from) override;
   /// \brief Whether the sweep tests eight cells' candidates at once on a CPU
   /// with AVX-512 (the default) or one candidate at a time. Both give bitwise
   /// the same states; for tests and benchmarks.
   void set_vectorised(bool on) { vectorised_ = on; }
 
  private:
+  // One cell split by a plane (CutCells::Split): each side collides on its own.
+  void collide_split(ParticleStore& store, const CutCells::Split& split, const CollisionContext& ctx, double coeff,
+                     CollisionStats& stats);
+
   DsmcParams params_;
   std::vector<double> vr_max_;
+  std::vector<double> split_remainder_;
   std::vector<double> remainder_;
   // Scratch of the sweep, kept between steps: a cell's slots in id order, the
   // candidate counts of a chunk of cells, and its candidates' Philox counters and words.

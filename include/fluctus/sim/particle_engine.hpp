@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -54,6 +55,13 @@ class ParticleEngine {
   /// migration), collide, each timed; its random numbers keyed by `key`.
   /// Collective.
   void advance(std::uint64_t key, double dt);
+  /// \brief Moves the particle region by whole hydro cells (particles::Dsmc::shift_region);
+  /// returns the particles removed on this rank. Collective.
+  std::size_t shift_region(const std::array<int, 3>& hydro_cells);
+  /// \brief advance() with `after_stream` called between the stream and the
+  /// sort (once per step, on every rank): where the hybrid counts the crossings
+  /// of its patch boundary before the particles are reordered or migrated.
+  void advance(std::uint64_t key, double dt, const std::function<void()>& after_stream);
   /// \brief Adds the current state's sample to the running sums (one more sample).
   void accumulate();
 
@@ -90,7 +98,8 @@ class ParticleEngine {
 
   [[nodiscard]] const particles::Dsmc& dsmc() const { return *dsmc_; }
   [[nodiscard]] particles::Dsmc& dsmc() { return *dsmc_; }
-  [[nodiscard]] const particles::ParticleDomain& domain() const { return domain_; }
+  /// \brief The engine's domain (its region moves with shift_region).
+  [[nodiscard]] const particles::ParticleDomain& domain() const { return *dsmc_->domain(); }
   [[nodiscard]] const ParticlesParams& params() const { return params_; }
 
  private:
@@ -100,7 +109,7 @@ class ParticleEngine {
   core::Timers* timers_;
   std::array<std::size_t, 3> phases_;  ///< stream, sort (incl. migration), collide
   ParticlesParams params_;
-  particles::ParticleDomain domain_;
+  particles::ParticleDomain domain_;  ///< at construction (the engine's own: dsmc_->domain())
   core::Rng rng_;
   std::unique_ptr<particles::Dsmc> dsmc_;
   mutable core::Field now_;          ///< instantaneous sample (hydro cells)
