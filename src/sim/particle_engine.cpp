@@ -72,6 +72,7 @@ ParticleEngine::ParticleEngine(const core::Decomposition& dec, core::Timers& tim
     tally_ = std::make_unique<particles::FaceTally>(hydro, params_.dsmc.mass * params_.dsmc.n_eff);
     tally_->select(tally_faces_);
     tally_sum_.assign(5 * tally_faces_.size(), 0.0);
+    tally_step_.assign(tally_sum_.size(), 0.0);
     tally_out_ = dec.make_field({"mass", "jx", "jy", "jz", "energy"}, 0);
     dsmc_->set_face_tally(tally_.get());
   }
@@ -118,7 +119,7 @@ void ParticleEngine::advance(std::uint64_t key, double dt, const std::function<v
   if (stress_) stress_->post_collision(dsmc_->store(), dt, collisional_);
   if (tally_) {
     // This step's crossings, summed over the ranks (each counts its particles' flights).
-    std::vector<double> step(tally_sum_.size());
+    std::vector<double>& step = tally_step_;  // kept between steps: no allocation
     tally_faces_.for_each([&](std::size_t n, const core::Face& f, int) {
       const particles::FaceFlux& t = tally_->flux(f);
       const double v[5] = {t.mass, t.momentum[0], t.momentum[1], t.momentum[2], t.energy};

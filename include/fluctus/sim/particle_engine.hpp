@@ -120,6 +120,7 @@ class ParticleEngine {
   std::unique_ptr<particles::FaceTally> tally_;  ///< with tally_axis: every face of the axis, global hydro grid
   core::FaceSet tally_faces_;
   std::vector<double> tally_sum_;    ///< Σ over steps of the faces' tallies (summed over ranks), 5 per face
+  std::vector<double> tally_step_;   ///< one step's tallies (scratch)
   double tally_time_ = 0.0;          ///< Σ dt of the tallied steps
   mutable core::Field tally_out_;    ///< tally_fluxes()
   std::int64_t samples_ = 0;
