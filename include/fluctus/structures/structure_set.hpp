@@ -68,6 +68,9 @@ class StructureSet final : public particles::StreamHook {
   /// \brief Multiplies every particle-structure impulse (1: the elastic
   /// rule). Anything else is a deliberately broken variant for the tests.
   void set_impulse_scale(double s) { impulse_scale_ = s; }
+  /// \brief false: the collision sweep sees whole cells (no free volume, no
+  /// split), a deliberately broken variant for the cut-cell test.
+  void set_cut_cells(bool on) { cut_cells_on_ = on; }
 
   /// \brief Removes the particles inside a bead, and moves a particle lying
   /// exactly on a piston's plane just off it (so every particle has a side).
@@ -84,7 +87,7 @@ class StructureSet final : public particles::StreamHook {
   void before_stream(particles::ParticleStore& store, const particles::StreamContext& ctx) override;
   void after_stream(particles::ParticleStore& store, const particles::StreamContext& ctx,
                     particles::StreamStats& stats) override;
-  [[nodiscard]] const particles::CutCells* cut_cells() const override { return &cuts_; }
+  [[nodiscard]] const particles::CutCells* cut_cells() const override { return cut_cells_on_ ? &cuts_ : nullptr; }
 
   /// \brief The free volume fraction of box [lo, hi] outside a sphere of
   /// radius a at c (c the image nearest the box): exact along x, a 16 × 16
@@ -127,6 +130,7 @@ class StructureSet final : public particles::StreamHook {
   std::vector<Piston> pistons_;
   EventStats stats_;
   double impulse_scale_ = 1.0;
+  bool cut_cells_on_ = true;
   // Box of the last step (for minimum images).
   std::array<double, 3> lo_{}, len_{};
   std::array<bool, 3> periodic_{};
