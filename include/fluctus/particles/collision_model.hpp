@@ -48,6 +48,8 @@ struct DsmcParams {
   double chi = 1.0;
 };
 
+class CellVirial;
+
 /// \brief The collisional momentum transfer ("collision virial") of pair
 /// collisions: W_ab = Σ_collisions Δp_i,a r_ij,b, with Δp_i the momentum
 /// particle i gained and r_ij = x_i − x_j (minimum image). Its time average
@@ -175,9 +177,18 @@ class CollisionModel {
   /// `group` of a checkpoint, keyed by global cell id so that any rank count
   /// restores it. Collective. Nothing for a model without per-cell state.
   virtual void save(io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) const {}
+  /// \brief The model's cells became `cells` (a moved particle region): new
+  /// local cell c takes the state of old local cell from[c], or a fresh state
+  /// for from[c] = −1 (from has one entry per cell this rank holds: none when
+  /// its block is empty). Nothing for a model without per-cell state.
+  virtual void remap_cells(const core::Grid& /*cells*/, const std::vector<std::int64_t>& /*from*/) {}
   /// \brief Restores what save() wrote, for the cells of this rank's block of `domain`.
   /// \throws Error (kConfig) if the group holds no state of this model
   virtual void restore(const io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) {}
+  /// \brief Records each sweep's collisional transfer per hydro cell into
+  /// `cells` (nullptr: stop). Returns false if the model records none (the
+  /// cell-based "dsmc": its pairs share a cell, docs/theory.md).
+  virtual bool record_cell_virial(CellVirial* /*cells*/) { return false; }
 };
 
 /// \brief dt_over_tau × τ of a dilute gas whose pairs collide at the rate of

@@ -10,6 +10,8 @@
 #include "fluctus/core/grid.hpp"
 #include "fluctus/particles/cell_list.hpp"
 #include "fluctus/particles/collision_model.hpp"
+#include "fluctus/particles/particle_domain.hpp"
+#include "fluctus/particles/stress_sampler.hpp"
 
 namespace fluctus::particles {
 
@@ -37,6 +39,7 @@ class PairListCache {
   std::array<bool, 3> periodic_{};
   std::array<int, 3> cells_{};
   std::array<double, 3> origin_{}, length_{};
+  core::Box region_{};  // the domain's region the list was made for
 };
 
 /// \brief What the two grid-free models share: the parameters, the rate
@@ -53,8 +56,13 @@ class GridFreeModel : public CollisionModel {
   /// \brief True: pairs collide by their real distance.
   [[nodiscard]] bool one_molecule_per_particle() const override { return true; }
   /// \brief Builds the CellList of the domain once (periodic lengths ≥ 2 D,
-  /// rank blocks that are unions of the pair search cells).
+  /// rank blocks that are unions of the pair search cells; a region made of
+  /// whole rank blocks, ParticleDomain::region_of_whole_blocks).
   void check_geometry(const ParticleDomain& domain, const std::array<bool, 3>& periodic) const override;
+  bool record_cell_virial(CellVirial* cells) override {
+    cell_virial_ = cells;
+    return true;
+  }
   /// \brief The pair search, nullptr before the first sweep.
   [[nodiscard]] const CellList* cell_list() const { return pairs_.list(); }
 
@@ -83,10 +91,18 @@ class GridFreeModel : public CollisionModel {
  private:
   PairListCache pairs_;
   CollisionVirial last_, total_;
+  CellVirial* cell_virial_ = nullptr;
 };
 
 template <class F>
 CollisionStats GridFreeModel::sweep(ParticleStore& store, const CollisionContext& ctx, F&& collide_pair) {
+  // A rank without particle cells has no pairs and no ghost links (its
+  // neighbours' links stay inside the region: check_geometry).
+  if (ctx.domain != nullptr && ctx.domain->empty()) {
+    last_ = CollisionVirial{{}, ctx.dt, 1};  // (its time as on every rank: sum_over_ranks)
+    total_.add(last_);
+    return {};
+  }
   CellList& list = pairs_.get(ctx, name());
   list.build(store);
   const Pairs p{list.v(0), list.v(1), list.v(2), list.id(), gamma_ * ctx.dt};
@@ -100,6 +116,15 @@ CollisionStats GridFreeModel::sweep(ParticleStore& store, const CollisionContext
     const double r[3] = {rx, ry, rz};
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) w.w[static_cast<std::size_t>(3 * a + b)] += (m * dv[a]) * r[b];
+    if (cell_virial_ != nullptr) {
+      // i's energy gain from its new velocity v' = v + dv: m (v'·dv − |dv|²/2).
+      const double dp[3] = {m * dv[0], m * dv[1], m * dv[2]};
+      const double dE = m * (p.vx[i] * dv[0] + p.vy[i] * dv[1] + p.vz[i] * dv[2] -
+                             0.5 * (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]));
+      const double xi[3] = {list.x(0)[i], list.x(1)[i], list.x(2)[i]};
+      const double xj[3] = {list.x(0)[j], list.x(1)[j], list.x(2)[j]};
+      cell_virial_->add_pair(xi, xj, dp, dE, r);
+    }
     ++stats.collisions;
   });
   list.store_velocities(store);
