@@ -53,6 +53,17 @@ add_test(NAME test_driver_reliability
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability_work ${FLUCTUS_MPIEXEC})
 set_tests_properties(test_driver_reliability PROPERTIES LABELS "mpi" TIMEOUT 600 PROCESSORS 2)
 
+# The deck fuzzer: seeded mutations of the examples through check and a
+# 2-step run, for about a minute; fails on a signal, a hang, a memory blow-up,
+# an internal error or an exit code other than 0/1/2, printing the deck.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME test_fuzz_decks
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_decks.py $<TARGET_FILE:fluctus_app>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work --seed 15 --seconds 60)
+  set_tests_properties(test_fuzz_decks PROPERTIES LABELS "regression" TIMEOUT 300)
+endif()
+
 # The Python post-processing package (python/) on a real run of the driver.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)

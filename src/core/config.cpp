@@ -6,6 +6,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <climits>
 #include <cmath>
@@ -668,6 +669,15 @@ void Config::set(std::string_view assignment) {
     if (!raw.empty() && std::string_view("[{\"'").find(raw.front()) != std::string_view::npos) {
       throw Error(ErrorKind::kConfig, label, "TOML syntax error: " + std::string(e.description()));
     }
+    // A number TOML cannot hold (99999999999999999999, 1e400) is out of
+    // range, not a string.
+    const bool numeric = !raw.empty() && std::all_of(raw.begin(), raw.end(), [](char c) {
+      return std::isdigit(static_cast<unsigned char>(c)) || c == '+' || c == '-' || c == '.' || c == 'e' ||
+             c == 'E' || c == '_';
+    }) && std::any_of(raw.begin(), raw.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+    if (numeric)
+      throw Error(ErrorKind::kConfig, label,
+                  key + ": value " + raw + " out of range (integers are 64-bit, numbers IEEE doubles)");
   }
   if (!is_toml) {
     parsed.clear();

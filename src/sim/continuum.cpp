@@ -178,7 +178,10 @@ ComponentType Continuum::type() {
     try {
       return std::make_unique<Continuum>(ctx, p, init, c.get_string("continuum.scheme"));
     } catch (const Error& e) {
-      if (e.kind() == ErrorKind::kConfig) c.fail("continuum.scheme", e.message());
+      // The solvers refuse grids (no active direction, blocks thinner than
+      // the ghost width): the deck's grid is at fault, not the scheme.
+      if (e.kind() == ErrorKind::kConfig) c.fail("grid.cells", e.message() + " (continuum.scheme = \"" +
+                                                               c.get_string("continuum.scheme") + "\")");
       throw;
     }
   };

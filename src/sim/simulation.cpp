@@ -261,6 +261,8 @@ core::Config validated(core::Config deck, const Registry& registry) {
   return deck;
 }
 
+constexpr double kMinBytesPerCell = 64;  // the noise probe, the lightest component, keeps ~5 doubles a cell
+
 core::Decomposition* make_decomposition(const core::Config& c, core::Comm comm) {
   const auto cells = c.get_int3("grid.cells");
   const core::Grid grid(cells, c.get_double3("grid.length"), c.get_double3("grid.origin"));
@@ -269,6 +271,16 @@ core::Decomposition* make_decomposition(const core::Config& c, core::Comm comm) 
   if (!std::isnormal(grid.cell_volume()) || grid.cell_volume() < 1e-200 || grid.volume() > 1e200)
     c.fail("grid.length", "gives a cell volume of " + std::to_string(grid.cell_volume()) +
                               "; choose lengths and cell counts whose cells are between 1e-200 and 1e200 in volume");
+  // Every component keeps at least a few doubles per cell: a grid whose
+  // blocks cannot fit that in the memory of the machine is refused here
+  // rather than by std::bad_alloc (or the system's OOM killer) later.
+  const double cells_per_rank = double(cells[0]) * double(cells[1]) * double(cells[2]) / comm.size();
+  const double memory = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGESIZE));
+  if (memory > 0 && cells_per_rank * kMinBytesPerCell > memory)
+    c.fail("grid.cells", "needs at least " + std::to_string(static_cast<long long>(cells_per_rank * kMinBytesPerCell / 1e9)) +
+                             " GB per rank (" + std::to_string(static_cast<long long>(cells_per_rank)) +
+                             " cells per rank), more than this machine's " +
+                             std::to_string(static_cast<long long>(memory / 1e9)) + " GB: use more ranks or fewer cells");
   try {
     return new core::Decomposition(grid, comm, c.get_bool3("grid.periodic"), c.get_int3("grid.ranks"));
   } catch (const Error& e) {

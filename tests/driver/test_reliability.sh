@@ -105,6 +105,14 @@ expect 2 "/dev/zero: not a regular file" on 1 "$fluctus" check /dev/zero
 head -c 5000000 /dev/zero | tr '\0' '#' > huge.toml
 expect 2 "huge.toml: deck file larger than 4 MiB" on 1 "$fluctus" check huge.toml
 
+# Misleading messages: the key at fault, "out of range" for numbers TOML cannot hold.
+expect 2 "grid.cells: the grid has no active direction" on 1 "$fluctus" check "$src/examples/walls.toml" \
+  --set 'grid.cells=[1,1,1]'
+expect 2 "run.steps: value 99999999999999999999 out of range" on 1 "$fluctus" check good.toml \
+  --set run.steps=99999999999999999999
+expect 2 "run.dt: value 1e400 out of range" on 1 "$fluctus" check good.toml --set run.dt=1e400
+expect 2 "grid.cells: needs at least 64000 GB per rank" on 1 "$fluctus" check good.toml --set 'grid.cells=[10000,10000,10000]'
+
 # --- Crashes -----------------------------------------------------------------
 # Long paths: Open MPI's shared-file-pointer components overflowed a buffer on
 # them inside H5Fcreate. A 300-byte output directory works on 1 and 2 ranks; a
