@@ -25,6 +25,7 @@ add_library(fluctus
   analysis/structure_factor.cpp
   analysis/dynamic_structure_factor.cpp
   analysis/hnc.cpp
+  analysis/multi_tau_correlator.cpp
   core/comm.cpp
   core/config.cpp
   core/decomposition.cpp
@@ -49,9 +50,10 @@ add_library(fluctus
   llns/staggered_rk3.cpp
   llns/initial_state.cpp
   particles/particle_store.cpp particles/boundary.cpp particles/collision_model.cpp particles/ntc_hard_sphere.cpp particles/sampling.cpp particles/initial_state.cpp particles/dsmc.cpp
-  particles/face_tally.cpp particles/face_source.cpp particles/chapman_enskog.cpp
+  particles/face_tally.cpp particles/face_source.cpp particles/stress_sampler.cpp particles/chapman_enskog.cpp
   particles/particle_domain.cpp particles/migration.cpp
   particles/cell_list.cpp particles/isotropic_dsmc.cpp particles/stochastic_hard_spheres.cpp
+  structures/bead.cpp structures/piston.cpp structures/structure_set.cpp
   coupling/amar_coupler.cpp
   coupling/conservation.cpp
   coupling/hybrid_params.cpp
@@ -64,6 +66,8 @@ add_library(fluctus
   sim/hybrid.cpp
   sim/hybrid_deck.cpp
   sim/structure_factor_probe.cpp
+  sim/correlator_probe.cpp
+  sim/probe_support.cpp
   sim/particles_deck.cpp
   sim/particle_engine.cpp
   sim/particles.cpp

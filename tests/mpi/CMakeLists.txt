@@ -1,4 +1,5 @@
 fluctus_add_test(test_mpi_decomposition SOURCES test_decomposition.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_comm SOURCES test_comm_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_rng SOURCES test_rng_mpi.cpp LABELS mpi RANKS 1 2)
 fluctus_add_test(test_mpi_io SOURCES test_io_mpi.cpp LABELS mpi RANKS 1 2)
 fluctus_add_test(test_mpi_simulation SOURCES test_simulation_mpi.cpp LABELS mpi RANKS 1 2 4)
@@ -7,4 +8,7 @@ fluctus_add_test(test_mpi_structure_factor SOURCES test_structure_factor_mpi.cpp
 fluctus_add_test(test_mpi_dsmc SOURCES test_dsmc_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_llns_staggered_mpi SOURCES test_llns_staggered_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_idsmc SOURCES test_idsmc_mpi.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_particle_region SOURCES test_particle_region_mpi.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_correlator SOURCES test_correlator_mpi.cpp LABELS mpi RANKS 1 2 4)
+fluctus_add_test(test_mpi_structures SOURCES test_structures_mpi.cpp LABELS mpi RANKS 1 2 4)
 fluctus_add_test(test_mpi_hybrid SOURCES test_hybrid_mpi.cpp LABELS mpi RANKS 1 2 4)

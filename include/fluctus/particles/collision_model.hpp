@@ -48,6 +48,8 @@ struct DsmcParams {
   double chi = 1.0;
 };
 
+class CellVirial;
+
 /// \brief The collisional momentum transfer ("collision virial") of pair
 /// collisions: W_ab = Σ_collisions Δp_i,a r_ij,b, with Δp_i the momentum
 /// particle i gained and r_ij = x_i − x_j (minimum image). Its time average
@@ -82,6 +84,25 @@ struct CollisionStats {
   std::uint64_t collisions = 0;  ///< pairs accepted (each changes two particles)
 };
 
+/// \brief Cells cut by structures (docs/theory.md "Cut cells"): the NTC
+/// sweep's candidate count of a cell uses its free volume, and a cell split
+/// by a plane pairs the particles of each side only, with that side's volume.
+struct CutCells {
+  /// \brief Per local cell V_c / V_free (1 in whole cells; 0 in cells with no
+  /// free volume, which hold no particles); nullptr: every cell whole.
+  const double* volume_scale = nullptr;
+  /// \brief A local cell split by the plane x = plane_x: its particles with
+  /// x < plane_x collide among themselves in V_c / scale_lo, the others in V_c / scale_hi.
+  struct Split {
+    std::uint32_t cell = 0;
+    double plane_x = 0.0;   ///< (length units)
+    double scale_lo = 1.0;  ///< V_c / V_lo
+    double scale_hi = 1.0;  ///< V_c / V_hi
+  };
+  const Split* splits = nullptr;
+  std::size_t num_splits = 0;
+};
+
 /// \brief Everything a collision sweep reads besides the particles.
 struct CollisionContext {
   const core::Grid& cells;  ///< the particle cells (the store is sorted on them)
@@ -101,6 +122,9 @@ struct CollisionContext {
   /// ParticleDomain), nullptr on one process: the grid-free models exchange a
   /// ghost layer of particles with the neighbour ranks (the sweep is collective).
   const ParticleDomain* domain = nullptr;
+  /// \brief Cells cut by structures (nullptr: none). The grid-free models
+  /// do not take them (Dsmc refuses structures with them).
+  const CutCells* cuts = nullptr;
 
   /// \brief The global linear cell id (x fastest) of local linear cell c of `cells`.
   [[nodiscard]] std::uint64_t global_cell_id(std::size_t c) const {
@@ -140,6 +164,9 @@ class CollisionModel {
   /// \brief Whether each simulation particle must be one molecule (N_ef = 1):
   /// the models that collide pairs by their real distance.
   [[nodiscard]] virtual bool one_molecule_per_particle() const { return false; }
+  /// \brief Whether collide() honours CollisionContext::cuts (cells cut by
+  /// structures); a stream hook with structures needs a model that does.
+  [[nodiscard]] virtual bool takes_cut_cells() const { return false; }
   /// \brief Checks, before the first sweep, what the sweep needs of this rank's
   /// block of `domain` with the periodic directions `periodic` (the grid-free
   /// pair search: periodic lengths, blocks aligned with its cells).
@@ -150,9 +177,18 @@ class CollisionModel {
   /// `group` of a checkpoint, keyed by global cell id so that any rank count
   /// restores it. Collective. Nothing for a model without per-cell state.
   virtual void save(io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) const {}
+  /// \brief The model's cells became `cells` (a moved particle region): new
+  /// local cell c takes the state of old local cell from[c], or a fresh state
+  /// for from[c] = −1 (from has one entry per cell this rank holds: none when
+  /// its block is empty). Nothing for a model without per-cell state.
+  virtual void remap_cells(const core::Grid& /*cells*/, const std::vector<std::int64_t>& /*from*/) {}
   /// \brief Restores what save() wrote, for the cells of this rank's block of `domain`.
   /// \throws Error (kConfig) if the group holds no state of this model
   virtual void restore(const io::H5File& /*file*/, const std::string& /*group*/, const ParticleDomain& /*domain*/) {}
+  /// \brief Records each sweep's collisional transfer per hydro cell into
+  /// `cells` (nullptr: stop). Returns false if the model records none (the
+  /// cell-based "dsmc": its pairs share a cell, docs/theory.md).
+  virtual bool record_cell_virial(CellVirial* /*cells*/) { return false; }
 };
 
 /// \brief dt_over_tau × τ of a dilute gas whose pairs collide at the rate of

@@ -20,8 +20,11 @@
 #include "fluctus/core/log.hpp"
 #include "fluctus/core/rng.hpp"
 #include "fluctus/core/timers.hpp"
+#include "fluctus/core/face_set.hpp"
 #include "fluctus/particles/dsmc.hpp"
+#include "fluctus/particles/face_tally.hpp"
 #include "fluctus/particles/particle_domain.hpp"
+#include "fluctus/particles/stress_sampler.hpp"
 #include "fluctus/sim/component.hpp"
 #include "fluctus/sim/particles_deck.hpp"
 
@@ -52,6 +55,9 @@ class ParticleEngine {
   /// migration), collide, each timed; its random numbers keyed by `key`.
   /// Collective.
   void advance(std::uint64_t key, double dt);
+  /// \brief Moves the particle region by whole hydro cells (particles::Dsmc::shift_region);
+  /// returns the particles removed on this rank. Collective.
+  std::size_t shift_region(const std::array<int, 3>& hydro_cells);
   /// \brief advance() with `after_stream` called between the stream and the
   /// sort (once per step, on every rank): where the hybrid counts the crossings
   /// of its patch boundary before the particles are reordered or migrated.
@@ -65,6 +71,12 @@ class ParticleEngine {
   /// \brief The running averages (sums / samples; zero before any sample).
   [[nodiscard]] core::Field averages() const;
   [[nodiscard]] std::int64_t samples() const { return samples_; }
+  /// \brief The mean flux through the low tally_axis face of each hydro cell of
+  /// this rank per unit area and time since the start (physical: mass, momentum
+  /// x, y, z, energy), nullptr without ParticlesParams::tally_axis.
+  [[nodiscard]] const core::Field* tally_fluxes() const;
+  /// \brief The stress, heat flux and pressure sampler (ParticlesParams::sample_stress), nullptr if off.
+  [[nodiscard]] const particles::StressSampler* stress() const { return stress_.get(); }
 
   /// \brief Global totals: particle count, mass, momentum, kinetic energy,
   /// species-1 mass and collisions, appended as ("<prefix>.count", ...) (collective).
@@ -86,7 +98,8 @@ class ParticleEngine {
 
   [[nodiscard]] const particles::Dsmc& dsmc() const { return *dsmc_; }
   [[nodiscard]] particles::Dsmc& dsmc() { return *dsmc_; }
-  [[nodiscard]] const particles::ParticleDomain& domain() const { return domain_; }
+  /// \brief The engine's domain (its region moves with shift_region).
+  [[nodiscard]] const particles::ParticleDomain& domain() const { return *dsmc_->domain(); }
   [[nodiscard]] const ParticlesParams& params() const { return params_; }
 
  private:
@@ -96,12 +109,19 @@ class ParticleEngine {
   core::Timers* timers_;
   std::array<std::size_t, 3> phases_;  ///< stream, sort (incl. migration), collide
   ParticlesParams params_;
-  particles::ParticleDomain domain_;
+  particles::ParticleDomain domain_;  ///< at construction (the engine's own: dsmc_->domain())
   core::Rng rng_;
   std::unique_ptr<particles::Dsmc> dsmc_;
   mutable core::Field now_;          ///< instantaneous sample (hydro cells)
   mutable bool now_valid_ = false;   ///< now_ is the current state's
   core::Field sum_;                  ///< Σ samples (hydro cells)
+  std::unique_ptr<particles::StressSampler> stress_;  ///< with sample_stress
+  bool collisional_ = false;         ///< the model records its collisional transfer per cell
+  std::unique_ptr<particles::FaceTally> tally_;  ///< with tally_axis: every face of the axis, global hydro grid
+  core::FaceSet tally_faces_;
+  std::vector<double> tally_sum_;    ///< Σ over steps of the faces' tallies (summed over ranks), 5 per face
+  double tally_time_ = 0.0;          ///< Σ dt of the tallied steps
+  mutable core::Field tally_out_;    ///< tally_fluxes()
   std::int64_t samples_ = 0;
 };
 
