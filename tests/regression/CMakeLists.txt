@@ -83,3 +83,4 @@ fluctus_add_test(test_structures_conservation SOURCES test_structures_conservati
 fluctus_add_test(test_structures_brownian SOURCES test_structures_brownian.cpp LABELS regression)
 fluctus_add_test(test_structures_cut_cells SOURCES test_structures_cut_cells.cpp LABELS regression)
 fluctus_add_test(test_hybrid_conservation SOURCES test_hybrid_conservation.cpp LABELS regression)
+fluctus_add_test(test_hybrid_equilibrium SOURCES test_hybrid_equilibrium.cpp LABELS regression)
