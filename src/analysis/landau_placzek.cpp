@@ -1,5 +1,5 @@
 /// \file landau_placzek.cpp
-/// \brief Continuum hydrodynamic fluctuation theory (PHYSICS.md §1, §2.5).
+/// \brief Continuum hydrodynamic fluctuation theory (docs/theory.md §P1, §2.5).
 #include "fluctus/analysis/landau_placzek.hpp"
 
 #include <cmath>

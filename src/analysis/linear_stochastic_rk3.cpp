@@ -98,7 +98,7 @@ LinearStochasticRK3::LinearStochasticRK3(Eigen::MatrixXcd generator, Eigen::Matr
   const MatrixXcd b = std::sqrt(dt_) * B_;  // Δt · B W/√Δt
 
   StageMap u0{MatrixXcd::Zero(n, n), {MatrixXcd::Zero(n, m), MatrixXcd::Zero(n, m), MatrixXcd::Zero(n, m)}};
-  // PHYSICS.md §2.1: U¹ = Uⁿ + ΔtR(Uⁿ,W₁); U² = ¾Uⁿ + ¼[U¹ + ΔtR(U¹,W₂)];
+  // docs/theory.md §P2.1: U¹ = Uⁿ + ΔtR(Uⁿ,W₁); U² = ¾Uⁿ + ¼[U¹ + ΔtR(U¹,W₂)];
   // Uⁿ⁺¹ = ⅓Uⁿ + ⅔[U² + ΔtR(U²,W₃)].
   const StageMap u1 = euler_stage(u0, z, b, 0);
   const StageMap u2 = combine_with_start(0.75, euler_stage(u1, z, b, 1));

@@ -669,7 +669,7 @@ void StructureFactor::Impl::transform(std::size_t v) {
 }
 
 void StructureFactor::Impl::accumulate() {
-  // S_ab = (ΔV²/V) F_a F_b*, F the plain DFT sum (PHYSICS.md §2.5).
+  // S_ab = (ΔV²/V) F_a F_b*, F the plain DFT sum (docs/theory.md §P2.5).
   const double norm = grid.cell_volume() * grid.cell_volume() / grid.volume();
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const fftw_complex* a = out[pair_vars[p][0]];

@@ -17,7 +17,7 @@ void initialise_state(core::Field& U, const core::Decomposition& dec, const Idea
   const core::Box& box = dec.local_box();
   const double dV = g.cell_volume(), cv = gas.cv();
   const double rho0 = init.rho0, T0 = init.T0;
-  // Equilibrium standard deviations per cell (PHYSICS.md §2.5).
+  // Equilibrium standard deviations per cell (docs/theory.md §P2.5).
   const double f = init.fluctuation_scale;
   const double s_rho = f * std::sqrt(rho0 * gas.mass / dV), s_v = f * std::sqrt(T0 / (rho0 * dV)),
                s_T = f * std::sqrt(T0 * T0 / (rho0 * cv * dV));

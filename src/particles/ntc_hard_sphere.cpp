@@ -303,7 +303,7 @@ CollisionStats NtcHardSphere::collide(ParticleStore& store, const CollisionConte
   if (store.num_cells() != vr_max_.size())
     throw Error("NtcHardSphere::collide: the store's cells are not the model's cells");
   CollisionStats stats;
-  // Candidates per cell = N (N - 1) * coeff * v_r,max (PHYSICS.md §3.1).
+  // Candidates per cell = N (N - 1) * coeff * v_r,max (docs/theory.md §P3.1).
   const double coeff = params_.collision_rate_scale * params_.n_eff * std::numbers::pi *
                        params_.diameter * params_.diameter * ctx.dt /
                        (2.0 * ctx.cells.cell_volume());

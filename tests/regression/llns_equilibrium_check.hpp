@@ -2,7 +2,7 @@
 // compares a measured StructureFactorEstimate of the primitive variables
 // (rho, vx, vy, vz, T) with an exact discrete theory, every diagonal pair per
 // mode and every cross pair per |k| shell (against the theory averaged over
-// the same modes), counting 4σ exceedances (PHYSICS.md §7).
+// the same modes), counting 4σ exceedances (docs/theory.md §P7).
 #pragma once
 
 #include <algorithm>

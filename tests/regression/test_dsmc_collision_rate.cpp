@@ -1,5 +1,5 @@
 // The NTC collision rate per particle against the hard-sphere kinetic theory
-// value ν_c = n π d² sqrt(2) ⟨v⟩, ⟨v⟩ = sqrt(8 k_B T/(π m)) (PHYSICS.md §1),
+// value ν_c = n π d² sqrt(2) ⟨v⟩, ⟨v⟩ = sqrt(8 k_B T/(π m)) (docs/theory.md §P1),
 // with n the physical density (N N_ef / V). Periodic box of 10³ cells, cell
 // = λ/2, Δt = 0.15 mean collision times, 20 particles per cell (N = 20000),
 // equilibrium start; 50 warm-up steps (v_r,max settles) then 600 steps in 24

@@ -1,5 +1,5 @@
 // An open box fed through all six faces by Maxwellian FaceSources holds the
-// equilibrium of the gas outside (PHYSICS.md §3.3): a 6³ box of cells of
+// equilibrium of the gas outside (docs/theory.md §P3.3): a 6³ box of cells of
 // λ/2 (λ = 2 at n = 1/(sqrt(2) π λ), d = m = k_B T = 1), every face open
 // (leaving particles removed) with a source of that gas on it, NTC collisions,
 // Δt = 0.2 τ; 20 particles per cell at equilibrium (4320). Start from the

@@ -1,6 +1,6 @@
 // Static structure factor of the DSMC ideal gas, sampled on the hydro cells.
 //
-// Theory (PHYSICS.md §3.1; derived here): each simulation particle stands for
+// Theory (docs/theory.md §P3.1; derived here): each simulation particle stands for
 // N_ef molecules of mass m, so a cell's density is ρ_j = m N_ef N_j / ΔV and
 // its momentum density j_j = m N_ef Σ v / ΔV. With analysis::StructureFactor's
 // normalisation (δÛ(k) = (ΔV/√V) Σ_j δU_j e^{-ik·x_j}, a white field of

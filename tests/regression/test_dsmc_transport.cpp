@@ -1,6 +1,6 @@
 // Shear viscosity from Couette flow and thermal conductivity from Fourier
 // flow between diffuse walls, against the hard-sphere Chapman–Enskog values
-// of PHYSICS.md §1 with the DSMC discretisation corrections of §3.1.
+// of docs/theory.md §P1 with the DSMC discretisation corrections of §P3.1.
 //
 // Set-up (reduced units m = d = 1, k_B T_0 = 1, mean free path λ = 1 at the
 // mean density n = 1/(sqrt(2) π)): a channel of width L = 20 λ in y (Kn =
@@ -29,7 +29,7 @@
 // of a gas at rest at uniform pressure no Burnett one.
 //
 // The theory: η = 1.016 (5/16) sqrt(m k_B T/π)/d², κ = 1.025 (75/64)
-// sqrt(k_B T/(π m))/d², times the discretisation factors of §3.1
+// sqrt(k_B T/(π m))/d², times the discretisation factors of §P3.1
 // (Hadjiconstantinou 2000; Alexander, Garcia & Alder 1998) evaluated per fit
 // cell with its own λ = 1/(sqrt(2) π n d²) and τ = λ/⟨v⟩ and averaged: η
 // ×1.0133 (Δx/λ = 1/4: +0.71%, Δt/τ = 0.3: +0.61%), κ ×1.0097 (local values;

@@ -1,4 +1,4 @@
-// Isotropic DSMC (PHYSICS.md §3.2; docs/theory.md "Grid-free particle fluids"):
+// Isotropic DSMC (docs/theory.md §P3.2; docs/theory.md "Grid-free particle fluids"):
 // an ideal, isotropic gas whose collision rate is set by χ and D alone.
 //
 // Run: periodic box 16³, D = 1, χ = 1, n = 0.5 (2048 particles), Δt = 0.1

@@ -1,16 +1,16 @@
-// The passive concentration of the collocated LLNS solver (PHYSICS.md §6,
+// The passive concentration of the collocated LLNS solver (docs/theory.md §P6,
 // docs/theory.md §2.2): the species mass ΔV Σ ρc is conserved to round-off
 // (periodic box with noise; closed box with no-flux walls), and in a periodic
 // equilibrium the measured S_cc(k) matches, at every discrete k within 4σ, the
 // exact stationary covariance of the RK3 applied to the linearised equation
 // for c, which decouples from the flow at rest: ∂t δc = χ Lap δc + ∇·(σ W),
 // σ² = 2χ m c(1 − c)/ρ, so S_cc → m c(1 − c)/ρ as Δt → 0. A run with the
-// noise ×1.1 fails the same check (PHYSICS.md §7).
+// noise ×1.1 fails the same check (docs/theory.md §P7).
 //
 // σ is the batch-means standard error of the StructureFactor over 200 batches,
 // each several decorrelation times 1/(χ k_min²) of the slowest mode long.
 //
-// Giant fluctuations under an imposed gradient (PHYSICS.md §6), for both
+// Giant fluctuations under an imposed gradient (docs/theory.md §P6), for both
 // schemes (ctest label `long`), and the staggered scheme's couplings of δc to
 // the flow that its prediction uses (docs/theory.md §2.2).
 #include <gtest/gtest.h>
@@ -183,7 +183,7 @@ TEST(LlnsConcentration, StaggeredEquilibriumStructureFactor) {
 
 namespace {
 
-// Giant fluctuations (PHYSICS.md §6, docs/theory.md §2.2 and §4). Slip walls in
+// Giant fluctuations (docs/theory.md §P6, docs/theory.md §2.2 and §4). Slip walls in
 // y hold c = c_lo, c_hi (the steady profile c̄ is linear, ∇c̄ = G = (c_hi −
 // c_lo)/L_y), x periodic; S_cc of the y-summed c at k = (k_x, 0) ⟂ ∇c̄. With
 // free-slip walls and Dirichlet c the linearised problem separates in the sine

@@ -1,5 +1,5 @@
 // Deterministic regression tests of the collocated LLNS solver (noise off):
-// linear shear and sound waves against the continuum theory of PHYSICS.md §2.5
+// linear shear and sound waves against the continuum theory of docs/theory.md §P2.5
 // and against the exact linear theory of the discretisation of docs/theory.md
 // §2–3 (compact Laplacian, fourth-order interpolated hyperbolic fluxes, RK3),
 // the observed orders of convergence in space and time, and diagonal shear
@@ -248,7 +248,7 @@ const double kSoundGamma = 0.01 * kSoundSpeed / kSoundK;  // Γ (length²/time)
 const double kSoundEta = kSoundGamma / (0.5 * (4.0 / 3.0 + (kGamma - 1) * 3.75 / 2.5));
 const double kSoundKappa = 3.75 * kSoundEta;
 
-/// Γ = ½[(4η/3 + ζ)/ρ + (γ − 1) κ/(ρ c_p)], ρ = 1, c_p = 5/2 (PHYSICS.md §2.5).
+/// Γ = ½[(4η/3 + ζ)/ρ + (γ − 1) κ/(ρ c_p)], ρ = 1, c_p = 5/2 (docs/theory.md §P2.5).
 double sound_attenuation(double eta, double kappa) { return 0.5 * (4.0 / 3.0 * eta + (kGamma - 1) * kappa / 2.5); }
 
 /// The linearised 1D scheme (docs/theory.md §3) for the longitudinal variables

@@ -1,5 +1,5 @@
 // Dynamic structure factor of the LLNS solvers (collocated and staggered) at equilibrium
-// (PHYSICS.md §2.5, docs/theory.md §3): in a periodic 1D column the measured
+// (docs/theory.md §P2.5, docs/theory.md §3): in a periodic 1D column the measured
 // time correlations S_ab(k, t) = ⟨δÛ_a(t0 + t) δÛ_b(t0)*⟩ of (ρ, j_x, E)
 // match the exact discrete prediction R(k)ⁿ C(k) at every checked lag within
 // 4σ, and the Brillouin lines sit at ±c_s k with the Landau–Placzek half width

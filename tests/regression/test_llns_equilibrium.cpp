@@ -4,7 +4,7 @@
 // an independent derivation from docs/theory.md §3) at every discrete k within
 // 4σ, and the cross-correlations S_ab (a ≠ b) match it (≈ 0) within 4σ on
 // every |k| shell; a run with the noise amplitude ×1.1 fails the same check
-// (PHYSICS.md §7).
+// (docs/theory.md §P7).
 //
 // σ is the batch-means standard error of the StructureFactor over 200
 // batches, each at least five decorrelation times of the slowest mode long, so

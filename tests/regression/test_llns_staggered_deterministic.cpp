@@ -1,6 +1,6 @@
 // Deterministic regression tests of the staggered LLNS scheme (docs/theory.md
 // §4, noise off): linear shear and sound waves against the continuum theory of
-// PHYSICS.md §2.5 and against the exact linear theory of the discretisation
+// docs/theory.md §P2.5 and against the exact linear theory of the discretisation
 // (every difference has the symbol g = 2i sin(kΔx/2)/Δx when each variable's
 // Fourier phase is taken at its own position: ρ, E at cell centres, j_d on the
 // low d-faces; RK3), the observed orders of convergence in space (2: centred

@@ -7,7 +7,7 @@
 // part, ≈ 0) and per mode (imaginary part: O(Δt²) between a cell and a face
 // variable, e.g. Im S_ρvx = −0.020 at the 1D Nyquist mode). The face velocities v_d = j_d/ρ_f are measured on their faces, with
 // the phase of the face (core::Centering::face(d)); ρ and T at cell centres.
-// Two broken variants fail the same check (PHYSICS.md §7): the noise variance
+// Two broken variants fail the same check (docs/theory.md §P7): the noise variance
 // ×1.1 (noise_scale √1.1), and the RK3 with a single noise per step at the
 // same Δt (its O(Δt²) covariance error is resolved at half the stable step).
 //

@@ -7,7 +7,7 @@
 // per batch, each cell's variance is divided by the mean variance of the bulk
 // cells 8..23 of the same batch (same Δt, so the finite-Δt error cancels), and
 // the batch means of that ratio give its mean and σ. Pass: every cell's ratio
-// is 1 within 4σ. The bulk itself is checked against PHYSICS.md §2.5 within
+// is 1 within 4σ. The bulk itself is checked against docs/theory.md §P2.5 within
 // 4σ + 2% (the O(Δt²) error of the scheme at this step). Broken variant: the
 // wall noise without its √2 must fail the same check.
 //
@@ -173,7 +173,7 @@ void report(const char* name, const Variances& s) {
   }
 }
 
-/// Every cell matches the bulk within 4σ, and the bulk matches PHYSICS.md §2.5.
+/// Every cell matches the bulk within 4σ, and the bulk matches docs/theory.md §P2.5.
 [[maybe_unused]] bool matches_bulk(const Variances& s) {
   bool ok = true;
   for (int v = 0; v < kVars; ++v) {
@@ -183,7 +183,7 @@ void report(const char* name, const Variances& s) {
   return ok;
 }
 
-/// The bulk variances of PHYSICS.md §2.5 with the conserved totals of the
+/// The bulk variances of docs/theory.md §P2.5 with the conserved totals of the
 /// closed column: a conserved total removes one of the kCells modes, so the
 /// per-cell variance is (1 − 1/N) of the open value (mass always; j_y with
 /// slip walls; energy, and so nearly T, with adiabatic walls).

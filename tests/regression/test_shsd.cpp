@@ -1,4 +1,4 @@
-// Stochastic hard-sphere dynamics (PHYSICS.md §3.2; docs/theory.md "Grid-free
+// Stochastic hard-sphere dynamics (docs/theory.md §P3.2; docs/theory.md "Grid-free
 // particle fluids"): equation of state by the virial route and the
 // compressibility seen in S(k → 0), against the linear-core pseudo-potential
 // βU(r) = Γ (D − r), Γ = 3χ/D, that the collision rule implies.
@@ -24,7 +24,7 @@
 // shape) against 1/(1 + 2 B₂ n + 3 B₃ n²), B₃ from the HNC pressure.
 //
 // At n = 0.4, where HNC is an approximation, P, S(0) and g(r) in 25 bins of
-// 0.1 D (PHYSICS.md §3.2 (b)) are compared with HNC within stated closure
+// 0.1 D (docs/theory.md §P3.2 (b)) are compared with HNC within stated closure
 // allowances (see the test); broken: B₂ alone, the dilute g = e^{−βU}.
 //
 // Broken variants (each must fail): the pressure without the virial term

@@ -1,6 +1,6 @@
 /// \file discrete_theory.hpp
 /// \brief Exact discrete equilibrium theory of the collocated fluctuating
-/// LLNS scheme (docs/theory.md §2–3, PHYSICS.md §2.4): per Fourier mode the
+/// LLNS scheme (docs/theory.md §2–3, docs/theory.md §P2.4): per Fourier mode the
 /// semi-discrete generator L(k), the noise B(k), the RK3 step map
 /// Uⁿ⁺¹ = R Uⁿ + Q_A W_A + Q_B W_B and the stationary covariance C(k) that the
 /// solver's measured structure factors must reproduce at finite Δt.
@@ -66,7 +66,7 @@ struct ModeSpectrum {
 ///
 /// Covariances are in structure-factor units: S = ⟨δÛ_k δÛ_k*⟩ with
 /// δÛ_k = (ΔV/√V) Σ_j δU_j e^{−ik·x_j}; the continuum values are
-/// S_ρρ = ρ0 m, S_vv = k_B T0/ρ0, S_TT = k_B T0²/(ρ0 c_v) (PHYSICS.md §2.5).
+/// S_ρρ = ρ0 m, S_vv = k_B T0/ρ0, S_TT = k_B T0²/(ρ0 c_v) (docs/theory.md §P2.5).
 /// The noise B(k) has one column per independent unit normal of a mode:
 /// for each active d the momentum face noises (d, a = x, y, z), then for
 /// each active d the energy face noise, then the node noise (4D + 1 columns).

@@ -1,8 +1,8 @@
 /// \file landau_placzek.hpp
 /// \brief Continuum hydrodynamic theory curves: sound speed, the Rayleigh,
 /// Brillouin and shear widths, the static structure factors and the
-/// Landau–Placzek dynamic structure factor (PHYSICS.md §2.5), and the
-/// hard-sphere Chapman–Enskog transport coefficients (PHYSICS.md §1).
+/// Landau–Placzek dynamic structure factor (docs/theory.md §P2.5), and the
+/// hard-sphere Chapman–Enskog transport coefficients (docs/theory.md §P1).
 #pragma once
 
 #include "fluctus/analysis/linearized_gas.hpp"
@@ -27,7 +27,7 @@ namespace fluctus::analysis {
 /// \brief Decay rate of a shear wave, ν k² (1/time).
 [[nodiscard]] double shear_decay_rate(const LinearizedGas& gas, double k);
 
-/// \brief Continuum static structure factors at equilibrium (PHYSICS.md §2.5),
+/// \brief Continuum static structure factors at equilibrium (docs/theory.md §P2.5),
 /// δÛ_k = (ΔV/√V) Σ_j δU_j e^{−ik·x_j}; all k-independent.
 struct StaticStructureFactors {
   double rho_rho = 0.0;  ///< S_ρρ = ρ0 k_B T0/c_T² = ρ0 m (mass²/length³)
@@ -60,7 +60,7 @@ struct LandauPlaczekLines {
 [[nodiscard]] double landau_placzek_density(const LinearizedGas& gas, double k, double omega);
 
 /// \brief Hard-sphere shear viscosity, first Sonine correction:
-/// η = 1.016 (5/(16 d²)) √(m k_B T/π) (PHYSICS.md §1).
+/// η = 1.016 (5/(16 d²)) √(m k_B T/π) (docs/theory.md §P1).
 [[nodiscard]] double hard_sphere_viscosity(double T, double mass, double diameter, double k_B = 1.0);
 /// \brief Hard-sphere thermal conductivity κ = 1.025 (75 k_B/(64 d²)) √(k_B T/(π m)).
 [[nodiscard]] double hard_sphere_conductivity(double T, double mass, double diameter, double k_B = 1.0);

@@ -1,7 +1,7 @@
 /// \file linear_stochastic_rk3.hpp
 /// \brief Exact step map and stationary covariance of the three-stage
-/// stochastic RK3 (PHYSICS.md §2.1) applied to a linear system with additive
-/// noise, one Fourier mode at a time (PHYSICS.md §2.4).
+/// stochastic RK3 (docs/theory.md §P2.1) applied to a linear system with additive
+/// noise, one Fourier mode at a time (docs/theory.md §P2.4).
 #pragma once
 
 #include <Eigen/Dense>
@@ -12,7 +12,7 @@
 namespace fluctus::analysis {
 
 /// \brief Stage noise weights of the RK3: stage k uses W_k = W_A + w_k W_B
-/// (docs/theory.md §2, PHYSICS.md §2.1).
+/// (docs/theory.md §2, docs/theory.md §P2.1).
 struct RK3Weights {
   double w1 = 0.0;  ///< weight of W_B in stage 1 (dimensionless)
   double w2 = 0.0;  ///< weight of W_B in stage 2
@@ -22,7 +22,7 @@ struct RK3Weights {
   /// ((2√2 + √3)/5, (−4√2 + 3√3)/5, (√2 − 2√3)/10), the fluctus default.
   [[nodiscard]] static RK3Weights donev() noexcept;
   /// \brief RK3 with a single noise per step, W_k = W_A in every stage, so
-  /// Q_B = 0 (PHYSICS.md §2.4 "RK3 with a single noise").
+  /// Q_B = 0 (docs/theory.md §P2.4 "RK3 with a single noise").
   [[nodiscard]] static RK3Weights single_noise() noexcept { return {0.0, 0.0, 0.0}; }
   /// \brief (−√3, √3, 0), the t = 0 member of the family (4t ± √3, −8t ∓ √3, t)
   /// used by Balboa et al. (2012).
@@ -31,7 +31,7 @@ struct RK3Weights {
 
 /// \brief One Fourier mode of a linear stochastic system dU = L U dt + B dW
 /// (U ∈ ℂⁿ, W ∈ ℝᵐ independent unit Wiener processes) advanced by the
-/// Shu–Osher RK3 of PHYSICS.md §2.1 with stage right-hand side
+/// Shu–Osher RK3 of docs/theory.md §P2.1 with stage right-hand side
 /// R(U, W_k) = L U + B W_k/√Δt and W_k = W_A + w_k W_B.
 ///
 /// One step is exactly Uⁿ⁺¹ = R Uⁿ + Q_A W_A + Q_B W_B; the class builds R,

@@ -1,6 +1,6 @@
 /// \file linearized_gas.hpp
 /// \brief The reference state and transport coefficients of a linearised
-/// monatomic ideal gas (PHYSICS.md §1), shared by the continuum and the
+/// monatomic ideal gas (docs/theory.md §P1), shared by the continuum and the
 /// discrete equilibrium theories.
 #pragma once
 

@@ -1,6 +1,6 @@
 /// \file staggered_theory.hpp
 /// \brief Exact discrete equilibrium theory of the staggered fluctuating LLNS
-/// scheme (docs/theory.md §4, "Linear theory"; PHYSICS.md §2.3–2.4): per
+/// scheme (docs/theory.md §4, "Linear theory"; docs/theory.md §P2.3–2.4): per
 /// Fourier mode the semi-discrete generator L(k), the noise B(k), the RK3 step
 /// map and the stationary covariance C(k) that the staggered solver's measured
 /// structure factors must reproduce at finite Δt.

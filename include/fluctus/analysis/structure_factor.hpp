@@ -3,7 +3,7 @@
 /// fields, by FFT (FFTW; fftw3-mpi when the field is distributed), with
 /// batch-means standard errors, |k|-shell averages, HDF5 output and checkpoints.
 ///
-/// Conventions (PHYSICS.md §2.5):
+/// Conventions (docs/theory.md §P2.5):
 ///
 /// - δÛ_a(k) = (ΔV/√V) Σ_j δU_a,j e^{−ik·x_j}, with ΔV = Grid::cell_volume(),
 ///   V = Grid::volume() and δU = U − (spatial mean of the snapshot). White

@@ -23,7 +23,7 @@ void deallocate_large(void* p, std::size_t bytes) noexcept;
 /// a TLB miss every 512 doubles of each array, and the hardware prefetcher,
 /// which stops at every 4 KiB boundary. With the kernel's THP set to
 /// "madvise" (Debian's default) only marked regions get 2 MiB pages; no
-/// library named in DESIGN.md provides this, hence a hand-written allocator.
+/// library the project depends on provides this, hence a hand-written allocator.
 /// Nothing beyond the requested bytes is backed: the tail short of a huge
 /// page stays in ordinary pages.
 template <class T>

@@ -9,7 +9,7 @@
 namespace fluctus::llns {
 
 /// \brief Monatomic ideal gas with k_B = 1 (reduced units): P = ρT/m,
-/// e = c_v T, c_v = 3/(2m), γ = 5/3 (PHYSICS.md §1).
+/// e = c_v T, c_v = 3/(2m), γ = 5/3 (docs/theory.md §P1).
 struct IdealGas {
   double mass = 1.0;      ///< particle mass m (mass units)
   double diameter = 1.0;  ///< hard-sphere diameter d (length units)

@@ -29,9 +29,9 @@ struct ContinuumInit {
 
 /// \brief Fills U with the initial state: uniform, a small-amplitude plane
 /// sound or shear wave, or equilibrium fluctuations drawn per cell with the
-/// variances of PHYSICS.md §2.5 (keyed by seed and global cell id). A sixth
+/// variances of docs/theory.md §P2.5 (keyed by seed and global cell id). A sixth
 /// component ρc gets c = init.concentration, plus in equilibrium a fluctuation
-/// of variance m c(1 − c)/(ρ ΔV) (PHYSICS.md §6), keyed as the sixth normal of the cell.
+/// of variance m c(1 − c)/(ρ ΔV) (docs/theory.md §P6), keyed as the sixth normal of the cell.
 /// Equilibrium fluctuations have zero spatial mean (only the k = 0 mode is
 /// removed), so the box's mean ρ, v, T (and c) are the given ones; the state is
 /// bitwise the same on any number of ranks. Collective.

@@ -1,5 +1,5 @@
 /// \file boundary.hpp
-/// \brief Ballistic streaming and the domain-face boundaries of the particle fluid (PHYSICS.md §3.3).
+/// \brief Ballistic streaming and the domain-face boundaries of the particle fluid (docs/theory.md §P3.3).
 #pragma once
 
 #include <array>

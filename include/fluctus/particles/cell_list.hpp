@@ -19,7 +19,7 @@ namespace fluctus::particles {
 class ParticleDomain;
 
 /// \brief Finds every pair of particles closer than a cutoff, independently of
-/// the simulation grid (PHYSICS.md §3.2; Allen & Tildesley, Computer Simulation
+/// the simulation grid (docs/theory.md §P3.2; Allen & Tildesley, Computer Simulation
 /// of Liquids, §5.3), in an order that is the same on any number of ranks.
 ///
 /// Search cells (docs/theory.md "Pair order, colouring and ghost layer"): per

@@ -1,5 +1,5 @@
 /// \file chapman_enskog.hpp
-/// \brief Velocities from the Chapman–Enskog distribution of a hydrodynamic state (PHYSICS.md §3.4).
+/// \brief Velocities from the Chapman–Enskog distribution of a hydrodynamic state (docs/theory.md §P3.4).
 #pragma once
 
 #include <array>

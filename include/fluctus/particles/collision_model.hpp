@@ -39,7 +39,7 @@ struct DsmcParams {
   /// cell. 1 is DSMC; anything else is a deliberately broken variant for the
   /// tests that must show they fail (e.g. 0.8 raises the viscosity by 1/0.8).
   double collision_rate_scale = 1.0;
-  /// \brief χ of the grid-free models ("idsmc", "shsd"; PHYSICS.md §3.2,
+  /// \brief χ of the grid-free models ("idsmc", "shsd"; docs/theory.md §P3.2,
   /// docs/theory.md "Grid-free particle fluids"): the pair collision rate in
   /// units of the hard-sphere one. There `diameter` is the collision diameter D:
   /// idsmc collides a pair closer than D at rate (3χ/(4D)) v_r (the dilute
@@ -279,7 +279,7 @@ template <class F, class U>
 /// on [0, π/4], so within an ulp or two of libm after rounding), written out
 /// because a call of libm's sincos in the NTC loop cost more than the
 /// polynomials (its call spills every live register of the loop), and no
-/// library named in DESIGN.md has an inline one. They are evaluated by
+/// library the project depends on has an inline one. They are evaluated by
 /// Estrin's scheme (pairs of terms, combined by x⁴ and x⁸): a chain of five
 /// multiply-adds where Horner's rule had nine, and the scattering's latency
 /// is what a collision waits on (NTC collide −0.9 ns per particle-step at

@@ -1,5 +1,5 @@
 /// \file dsmc.hpp
-/// \brief The particle-fluid engine: stream, boundaries, sort, collide (PHYSICS.md §3.1).
+/// \brief The particle-fluid engine: stream, boundaries, sort, collide (docs/theory.md §P3.1).
 #pragma once
 
 #include <array>

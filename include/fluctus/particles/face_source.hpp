@@ -1,6 +1,6 @@
 /// \file face_source.hpp
 /// \brief Particles injected through a domain face with the one-sided flux of a
-/// Maxwellian or Chapman–Enskog gas (PHYSICS.md §3.3, §3.4).
+/// Maxwellian or Chapman–Enskog gas (docs/theory.md §P3.3, §3.4).
 #pragma once
 
 #include <array>

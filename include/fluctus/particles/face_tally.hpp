@@ -15,7 +15,7 @@ namespace fluctus::particles {
 /// \brief What particles carried across one face, signed along the face's
 /// axis: a crossing in +axis adds (w, w v, w v²/2), one in −axis subtracts it
 /// (w = FaceTally::particle_mass()). So the value is the time-integrated flux
-/// in the +axis direction — the coupler's Φ_p (PHYSICS.md §4).
+/// in the +axis direction — the coupler's Φ_p (docs/theory.md §P4).
 struct FaceFlux {
   double mass = 0.0;                        ///< Σ ± w (mass units)
   std::array<double, 3> momentum{0, 0, 0};  ///< Σ ± w v (momentum units)

@@ -136,7 +136,7 @@ CollisionStats GridFreeModel::sweep(ParticleStore& store, const CollisionContext
 }
 
 /// \brief The Isotropic DSMC of the hybrid paper (Donev, Alder, Garcia,
-/// J. Stat. Mech. P11008, 2009; PHYSICS.md §3.2; docs/theory.md): the
+/// J. Stat. Mech. P11008, 2009; docs/theory.md §P3.2; docs/theory.md): the
 /// collision candidates are the pairs closer than the collision diameter
 /// D = DsmcParams::diameter, found with a CellList, so nothing depends on the
 /// simulation grid; the gas is Galilean invariant, isotropic and ideal.

@@ -11,7 +11,7 @@
 namespace fluctus::particles {
 
 /// \brief No-time-counter hard-sphere collisions within cells (Bird 1994;
-/// Alexander & Garcia, Computers in Physics 11:588, 1997; PHYSICS.md §3.1).
+/// Alexander & Garcia, Computers in Physics 11:588, 1997; docs/theory.md §P3.1).
 ///
 /// In cell c (volume V_c, N_c particles) the sweep tests
 /// M_c = N_c (N_c − 1) N_ef π d² v_r,max Δt / (2 V_c) + r_c candidate pairs,

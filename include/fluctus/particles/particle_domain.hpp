@@ -16,7 +16,7 @@
 
 namespace fluctus::particles {
 
-/// \brief The particle cells of a run and their owners (DESIGN.md: "one grid").
+/// \brief The particle cells of a run and their owners (one grid: particle cells are hydro cells or a fixed refinement of them).
 ///
 /// The particle cells refine the hydro cells of a core::Decomposition by an
 /// integer factor per active direction, and a rank owns the particle cells of

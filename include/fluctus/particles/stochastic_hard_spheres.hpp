@@ -13,7 +13,7 @@
 namespace fluctus::particles {
 
 /// \brief SHSD (Donev, Alder, Garcia, PRL 101:075902, 2008; J. Stat. Mech.
-/// P11008, 2009; PHYSICS.md §3.2; docs/theory.md): the candidates of
+/// P11008, 2009; docs/theory.md §P3.2; docs/theory.md): the candidates of
 /// IsotropicDsmc (pairs closer than D = DsmcParams::diameter, from a
 /// CellList), but only approaching pairs (v_n = −v_ij·r̂_ij > 0) collide, as
 /// hard spheres along their line of centres: v_i −= (v_ij·r̂) r̂,

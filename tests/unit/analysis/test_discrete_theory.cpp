@@ -1,5 +1,5 @@
 // Exact discrete equilibrium theory (analysis module): the generic linear
-// stochastic RK3 machinery against PHYSICS.md §2.4's derived numbers, the
+// stochastic RK3 machinery against docs/theory.md §P2.4's derived numbers, the
 // LLNS mode symbols against a real-space evaluation of the stencils of
 // docs/theory.md §2, the discrete fluctuation-dissipation balance, the Δt
 // error, broken variants, dispersion relations, Landau-Placzek and the
@@ -28,7 +28,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 // ---------------------------------------------------------------------------
-// 1D advection-diffusion, PHYSICS.md §2.4: ∂t c = −a ∂x c + ν ∂x² c + √(2ν) ∂x W
+// 1D advection-diffusion, docs/theory.md §P2.4: ∂t c = −a ∂x c + ν ∂x² c + √(2ν) ∂x W
 // with (c_{i+1} − c_{i−1})/(2Δx), the compact 3-point Laplacian and face noise
 // fluxes differenced over Δx. Structure factor units: S = 1 at equilibrium.
 LinearStochasticRK3 advection_diffusion(double alpha, double beta, double kdx, double dx,
@@ -262,7 +262,7 @@ class RealSpaceStencils {
 // Generic machinery
 
 TEST(LinearStochasticRK3, ReproducesPhysicsSection24Numbers) {
-  // PHYSICS.md §2.4: α = 0.25, β = 0.1, k̃ = π/2; S − 1 to the quoted digits.
+  // docs/theory.md §P2.4: α = 0.25, β = 0.1, k̃ = π/2; S − 1 to the quoted digits.
   struct Case {
     RK3Weights w;
     double expected, half_ulp;
@@ -283,7 +283,7 @@ TEST(LinearStochasticRK3, ReproducesPhysicsSection24Numbers) {
                              .stationary_covariance()(0, 0).real() - 1.0;
   const double s_balboa = advection_diffusion(0.25, 0.1, kPi / 2, 1.0, RK3Weights::balboa())
                               .stationary_covariance()(0, 0).real() - 1.0;
-  std::cout << "PHYSICS §2.4 advection-diffusion S-1: single " << s_single << ", donev " << s_donev
+  std::cout << "theory §P2.4 advection-diffusion S-1: single " << s_single << ", donev " << s_donev
             << ", balboa " << s_balboa << "\n";
 }
 
@@ -710,11 +710,11 @@ TEST(CollocatedTheory, TimeDiscreteDynamicStructureFactor) {
 }
 
 TEST(LandauPlaczek, HardSphereTransport) {
-  // PHYSICS.md §1 in reduced units m = k_B = T = d = 1.
+  // docs/theory.md §P1 in reduced units m = k_B = T = d = 1.
   EXPECT_NEAR(hard_sphere_viscosity(1.0, 1.0, 1.0), 0.17913019277641265, 1e-15);
   EXPECT_NEAR(hard_sphere_conductivity(1.0, 1.0, 1.0), 0.6776886599255276, 1e-15);
   EXPECT_NEAR(hard_sphere_mean_free_path(0.1, 1.0), 2.2507907903927653, 1e-14);
-  // The two forms of κ in PHYSICS.md agree: κ = 1.025 (15 k_B/(4m)) η/1.016.
+  // The two forms of κ in docs/theory.md (appendix P) agree: κ = 1.025 (15 k_B/(4m)) η/1.016.
   for (double T : {0.5, 2.0})
     for (double m : {1.0, 3.0})
       for (double d : {1.0, 0.7}) {

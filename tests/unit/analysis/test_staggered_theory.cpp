@@ -3,7 +3,7 @@
 // real-space evaluation of §4's face, cell and edge stencils, the exact
 // discrete fluctuation-dissipation balance, the Δt → 0 limit at every k
 // (Nyquist corner included) and its order, inactive directions, the
-// dispersion relation against PHYSICS.md §2.5, and the broken variants.
+// dispersion relation against docs/theory.md §P2.5, and the broken variants.
 #include <gtest/gtest.h>
 
 #include <array>

@@ -1,4 +1,4 @@
-// Unit tests of the Chapman–Enskog sampler (PHYSICS.md §3.4), on its own:
+// Unit tests of the Chapman–Enskog sampler (docs/theory.md §P3.4), on its own:
 // N = 400000 velocities drawn for a state with |q| and |τ| up to 0.1; the
 // sampled stress τ̂_ij = −(m⟨c_i c_j⟩ − k_B T δ_ij)/(k_B T) and heat flux
 // q̂_i = ⟨(m/2) c² c_i⟩ / ((m/4)(2 k_B T/m)^{3/2}) reproduce the τ and q given
