@@ -21,6 +21,27 @@ struct Particle {
   std::uint64_t species;
 };
 
+/// \brief Every rank's records on rank 0 of `comm` (others: empty), sorted by
+/// their `id` member (T trivially copyable, gathered as bytes).
+template <class T>
+std::vector<T> gather_sorted(const std::vector<T>& mine, MPI_Comm comm) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const int bytes = static_cast<int>(mine.size() * sizeof(T));
+  std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size));
+  MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  int total = 0;
+  for (int r = 0; r < size; ++r) {
+    displs[static_cast<std::size_t>(r)] = total;
+    total += counts[static_cast<std::size_t>(r)];
+  }
+  std::vector<T> all(rank == 0 ? static_cast<std::size_t>(total) / sizeof(T) : 0);
+  MPI_Gatherv(mine.data(), bytes, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, 0, comm);
+  std::sort(all.begin(), all.end(), [](const T& a, const T& b) { return a.id < b.id; });
+  return all;
+}
+
 /// \brief Every particle of the store, on rank 0 of `comm` (others: empty), sorted by id.
 inline std::vector<Particle> gather(const particles::ParticleStore& s, MPI_Comm comm) {
   std::vector<Particle> mine(s.size());
@@ -32,21 +53,7 @@ inline std::vector<Particle> gather(const particles::ParticleStore& s, MPI_Comm 
     }
     mine[i].species = s.species()[i];
   }
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  const int bytes = static_cast<int>(mine.size() * sizeof(Particle));
-  std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size));
-  MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  int total = 0;
-  for (int r = 0; r < size; ++r) {
-    displs[static_cast<std::size_t>(r)] = total;
-    total += counts[static_cast<std::size_t>(r)];
-  }
-  std::vector<Particle> all(rank == 0 ? static_cast<std::size_t>(total) / sizeof(Particle) : 0);
-  MPI_Gatherv(mine.data(), bytes, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, 0, comm);
-  std::sort(all.begin(), all.end(), [](const Particle& a, const Particle& b) { return a.id < b.id; });
-  return all;
+  return gather_sorted(mine, comm);
 }
 
 /// \brief FNV-1a over the particles' bytes (id order).

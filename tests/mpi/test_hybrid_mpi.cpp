@@ -47,21 +47,7 @@ std::vector<Cell> gather_state(const test::HybridCase& c, MPI_Comm comm) {
         for (int q = 0; q < 5; ++q) cell.u[static_cast<std::size_t>(q)] = U(q, i, j, k);
         mine.push_back(cell);
       }
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  const int bytes = static_cast<int>(mine.size() * sizeof(Cell));
-  std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size));
-  MPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  int total = 0;
-  for (int r = 0; r < size; ++r) {
-    displs[static_cast<std::size_t>(r)] = total;
-    total += counts[static_cast<std::size_t>(r)];
-  }
-  std::vector<Cell> all(rank == 0 ? static_cast<std::size_t>(total) / sizeof(Cell) : 0);
-  MPI_Gatherv(mine.data(), bytes, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, 0, comm);
-  std::sort(all.begin(), all.end(), [](const Cell& a, const Cell& b) { return a.id < b.id; });
-  return all;
+  return test::gather_sorted(mine, comm);
 }
 
 struct HybridRun {
