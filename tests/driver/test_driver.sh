@@ -3,23 +3,7 @@
 # restart. Usage: test_driver.sh FLUCTUS_BINARY SOURCE_DIR WORK_DIR [MPIEXEC]
 set -uo pipefail
 fluctus=$1 src=$2 work=$3 mpiexec=${4:-}
-rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-failures=0 passes=0
-pass() { passes=$((passes + 1)); }
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-
-# expect CODE "stderr substring" command...
-expect() {
-  local code=$1 pattern=$2; shift 2
-  "$@" >out.txt 2>err.txt
-  local rc=$?
-  if [[ $rc -ne $code ]]; then fail "'$*' exited $rc, expected $code; stderr: $(cat err.txt)"; return; fi
-  if [[ -n $pattern ]] && ! grep -qF -- "$pattern" err.txt out.txt; then
-    fail "'$*': output lacks '$pattern'; stdout: $(head -c 500 out.txt) stderr: $(cat err.txt)"; return
-  fi
-  pass
-}
+source "$src/tests/driver/driver_support.sh"
 
 cat > good.toml <<'TOML'
 [run]

@@ -4,25 +4,9 @@
 # and one clear message. Usage: test_reliability.sh FLUCTUS SOURCE_DIR WORK_DIR [MPIEXEC]
 set -uo pipefail
 fluctus=$1 src=$2 work=$3 mpiexec=${4:-}
-rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+source "$src/tests/driver/driver_support.sh"
 # A rank that failed waits this long for the others before stopping the job.
 export FLUCTUS_ERROR_TIMEOUT=5
-failures=0 passes=0
-pass() { passes=$((passes + 1)); }
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-
-# expect CODE "output substring" command...
-expect() {
-  local code=$1 pattern=$2; shift 2
-  "$@" >out.txt 2>err.txt
-  local rc=$?
-  if [[ $rc -ne $code ]]; then fail "'$*' exited $rc, expected $code; stderr: $(head -c 2000 err.txt)"; return 1; fi
-  if [[ -n $pattern ]] && ! grep -qF -- "$pattern" err.txt out.txt; then
-    fail "'$*': output lacks '$pattern'; stdout: $(head -c 500 out.txt) stderr: $(head -c 2000 err.txt)"; return 1
-  fi
-  pass
-}
 # on N command...: the command on N ranks (without MPI, on 1 rank only),
 # under a 60 s timeout (a hang exits 124).
 on() {
